@@ -1,0 +1,16 @@
+# SPDX-License-Identifier: MIT
+add_library(bluenoise_core
+  src/mesh.cpp
+  src/mesh_io.cpp
+  src/mesh_repair.cpp
+  src/shapes.cpp
+  src/subdivision.cpp
+  src/mesh_topology.cpp
+  src/classification.cpp
+  src/geodesic.cpp
+  src/sampling.cpp
+  src/pipeline.cpp
+)
+add_library(bluenoise::core ALIAS bluenoise_core)
+target_include_directories(bluenoise_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(bluenoise_core PUBLIC Eigen3::Eigen PRIVATE TBB::tbb bluenoise_flags)

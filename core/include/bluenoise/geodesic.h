@@ -1,0 +1,64 @@
+// SPDX-License-Identifier: MIT
+// Geodesic region growing on a triangle mesh: Dijkstra on the edges or fast marching across the
+// triangles, both label-setting with early stopping (SPEC 2.5).
+#pragma once
+
+#include "bluenoise/mesh.h"
+#include "bluenoise/mesh_topology.h"
+
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+namespace bluenoise {
+
+enum class Geodesic {
+  Dijkstra,  ///< shortest paths along the edges (the paper's choice; metrication error)
+  Fmm,       ///< fast-marching update across triangles from a virtual point source
+};
+
+/// Reusable state for geodesic searches on one mesh. Each search touches only the vertices it
+/// reaches and resets them afterwards, so a search costs O(k log k) for k vertices reached.
+/// Not thread-safe: use one per thread. The mesh and adjacency must outlive it.
+class GeodesicSearch {
+ public:
+  static constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+  struct Visit {
+    Index vertex;
+    double distance;
+  };
+
+  GeodesicSearch(const TriangleMesh& mesh, const VertexAdjacency& adjacency, Geodesic method);
+
+  /// Finalises vertices in increasing distance from `source` while the distance is < radius.
+  /// If `stop` is given, stops as soon as a finalised vertex u has stop[u] != 0 and returns
+  /// false (that vertex is last in visited()); returns true when the front passed `radius`.
+  bool grow(Index source, double radius, const std::uint8_t* stop = nullptr);
+
+  /// Lowers field[u] to the distance from `source` wherever that is smaller; expands only
+  /// through vertices it improves. visited() lists the improved vertices.
+  void relax_field(std::span<const Index> sources, std::vector<double>& field);
+
+  /// The vertices finalised by the last call, in the order they were finalised.
+  [[nodiscard]] std::span<const Visit> visited() const { return visited_; }
+
+ private:
+  bool run(std::span<const Index> sources, double radius, const std::uint8_t* stop,
+           std::vector<double>* field);
+  void update(Index w, double candidate, const std::vector<double>* field);
+  void reset();
+
+  const TriangleMesh& mesh_;
+  const VertexAdjacency& adjacency_;
+  Geodesic method_;
+  std::vector<double> distance_;
+  std::vector<std::uint8_t> final_;
+  std::vector<Index> touched_;
+  std::vector<Visit> visited_;
+  using Entry = std::pair<double, Index>;
+  std::vector<Entry> heap_;  ///< min-heap (std::push_heap with std::greater), kept allocated
+};
+
+}  // namespace bluenoise

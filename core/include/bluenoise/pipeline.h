@@ -1,0 +1,105 @@
+// SPDX-License-Identifier: MIT
+// The whole sampler: load -> repair -> subdivide -> classify -> sample, with a report of what
+// was done and how long each stage took. Used by `bluenoise sample` and by the service.
+#pragma once
+
+#include "bluenoise/classification.h"
+#include "bluenoise/mesh.h"
+#include "bluenoise/mesh_io.h"
+#include "bluenoise/mesh_repair.h"
+#include "bluenoise/sampling.h"
+#include "bluenoise/subdivision.h"
+
+#include <array>
+#include <cstddef>
+#include <filesystem>
+#include <string>
+
+namespace bluenoise {
+
+/// h_sub = kAutoEdgeFraction * R_min for `subdivision = auto`; chosen from the measured
+/// quality-vs-cost curve in bench/results/subdivision_curve.md.
+inline constexpr double kAutoEdgeFraction = 0.5;
+
+enum class FeatureMode {
+  Classify,  ///< normal tensor voting, adaptive radius (the paper)
+  Uniform,   ///< no classification: every vertex smooth, constant radius 2 R_min
+};
+
+struct PipelineOptions {
+  SamplingOptions sampling;
+  FeatureMode features = FeatureMode::Classify;
+  SubdivisionMode subdivision = SubdivisionMode::Auto;
+  int subdivision_levels = 1;                  ///< for SubdivisionMode::Uniform
+  double auto_edge_fraction = kAutoEdgeFraction;
+  std::size_t max_subdivided_vertices = 40'000'000;
+  ClassificationOptions classification;
+  RepairOptions repair;
+};
+
+/// Wall-clock milliseconds per stage (SPEC 3); stages a run did not do stay 0.
+struct StageTimings {
+  double load = 0, repair = 0, subdivide = 0, classify = 0, sample = 0, triangulate = 0,
+         write = 0;
+  [[nodiscard]] double total() const {
+    return load + repair + subdivide + classify + sample + triangulate + write;
+  }
+};
+
+/// Everything the report JSON says (SPEC 3).
+struct SamplingReport {
+  std::string input;  ///< file name or shape name
+  std::string format;
+  std::size_t file_bytes = 0;
+  std::size_t input_vertices = 0;
+  std::size_t input_triangles = 0;
+  std::size_t input_polygons = 0;
+  std::size_t triangulated_polygons = 0;
+  RepairReport repair;
+  double area = 0.0;
+  double bbox_diagonal = 0.0;
+  // M_sub
+  std::size_t subdivided_vertices = 0;
+  std::size_t subdivided_triangles = 0;
+  double subdivided_longest_edge = 0.0;
+  double h_sub = 0.0;  ///< auto: target longest edge; uniform: 0
+  // Parameters actually used
+  PipelineOptions options;
+  double sigma = 0.0;
+  double r_min = 0.0;
+  // Outcome
+  std::array<std::size_t, 3> vertex_classes{};  ///< M_sub vertices per class
+  std::array<std::size_t, 3> sample_classes{};  ///< samples per class
+  std::size_t samples = 0;
+  std::size_t trials = 0;
+  std::size_t passes = 0;
+  std::size_t inserted = 0;
+  double radius_scale = 1.0;
+  StageTimings timings;
+  std::size_t peak_rss_bytes = 0;
+};
+
+struct PipelineResult {
+  SampleSet samples;
+  SamplingReport report;
+};
+
+/// Samples an already repaired mesh (or a generated shape). Fills every report field except the
+/// input/load/repair ones. Thread-safe; parallel stages use oneTBB in the caller's arena.
+[[nodiscard]] PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& options);
+
+/// Reads, repairs and samples a mesh file. Throws bluenoise::Error (InputMissing,
+/// InvalidInput, Usage, Io) with a message naming the file.
+[[nodiscard]] PipelineResult sample_file(const std::filesystem::path& input,
+                                         const PipelineOptions& options);
+
+/// Peak resident set size of this process so far, in bytes.
+[[nodiscard]] std::size_t peak_rss_bytes();
+
+[[nodiscard]] const char* to_string(Geodesic g);
+[[nodiscard]] const char* to_string(CountMode c);
+[[nodiscard]] const char* to_string(FeatureMode f);
+[[nodiscard]] const char* to_string(VertexClass c);
+[[nodiscard]] const char* to_string(MeshFormat f);
+
+}  // namespace bluenoise

@@ -1,0 +1,67 @@
+// SPDX-License-Identifier: MIT
+// Curvature-adaptive radius (paper section 5) and geodesic dart throwing on the vertices of
+// M_sub (paper step 3), with an exact-count mode (SPEC 2.4 - 2.6).
+#pragma once
+
+#include "bluenoise/classification.h"
+#include "bluenoise/geodesic.h"
+#include "bluenoise/mesh.h"
+#include "bluenoise/mesh_topology.h"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace bluenoise {
+
+enum class CountMode {
+  Approximate,  ///< one maximal pass, as in the paper: the count lands near N
+  Exact,        ///< exactly N samples: one maximal pass at a slightly larger radius, then
+                ///< farthest-point insertion into the largest gaps
+};
+
+/// The paper's alpha is 0.65; with accurate geodesics that gives ~1.2-1.5 N samples, so the
+/// default is calibrated to land near N (README "Sample count" has both measurements).
+inline constexpr double kPaperAlpha = 0.65;
+inline constexpr double kDefaultAlpha = 0.74;
+
+struct SamplingOptions {
+  std::size_t target_samples = 1000;  ///< N, >= 1
+  std::uint64_t seed = 0;
+  CountMode count = CountMode::Approximate;
+  Geodesic geodesic = Geodesic::Fmm;
+  double alpha = kDefaultAlpha;
+  /// C_min = C_max per class (corner, sharp, smooth): the paper's 0, -8, -6.
+  std::array<double, 3> c = {0.0, -8.0, -6.0};
+};
+
+struct SamplingResult {
+  SampleSet samples;
+  std::vector<Index> vertices;  ///< the M_sub vertex of each sample
+  double r_min = 0.0;           ///< R_min = alpha * sqrt(|M| / (pi N))
+  std::size_t trials = 0;       ///< darts thrown (region growths started)
+  std::size_t passes = 0;       ///< dart-throwing passes (exact mode may need more than one)
+  std::size_t inserted = 0;     ///< exact mode: samples added by farthest-point insertion
+  double radius_scale = 1.0;    ///< radii written = radius_scale * R(v) (exact mode < or > 1)
+  std::array<std::size_t, 3> counts{};  ///< samples per class
+};
+
+/// R_min = alpha * sqrt(area / (pi * n)).
+[[nodiscard]] double minimum_radius(double area, std::size_t n, double alpha);
+
+/// R(v) = R_min (exp(C_max lambda2) + exp(C_min lambda3)), C by the vertex class.
+[[nodiscard]] std::vector<double> vertex_radii(const Classification& classification,
+                                               double r_min, const SamplingOptions& options);
+
+/// Dart throwing on the vertices of `mesh` (M_sub): corners, then sharp, then smooth vertices,
+/// each class in a random order drawn from the seed. Two samples s, t are at least
+/// max(R(s), R(t)) apart along the surface (approximate mode), and the result is maximal.
+/// Sequential and deterministic: same inputs and seed give the same samples.
+/// Throws Error(Usage) when exact mode asks for more samples than M_sub has vertices.
+[[nodiscard]] SamplingResult sample_surface(const TriangleMesh& mesh,
+                                            const VertexAdjacency& adjacency,
+                                            const Classification& classification,
+                                            const SamplingOptions& options);
+
+}  // namespace bluenoise

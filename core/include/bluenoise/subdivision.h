@@ -1,0 +1,35 @@
+// SPDX-License-Identifier: MIT
+// Midpoint subdivision of the input (paper step 1, SPEC 2.2). New vertices are edge midpoints,
+// so they lie exactly on the input's edges and faces: feature geometry is preserved.
+#pragma once
+
+#include "bluenoise/mesh.h"
+
+#include <cstddef>
+
+namespace bluenoise {
+
+enum class SubdivisionMode {
+  Auto,     ///< split edges at their midpoints, longest first, until every edge <= max_edge_length
+  Uniform,  ///< `levels` uniform 1-to-4 midpoint splits (levels = 1 is the paper)
+};
+
+struct SubdivisionOptions {
+  SubdivisionMode mode = SubdivisionMode::Auto;
+  int levels = 1;                  ///< Uniform only, >= 0
+  double max_edge_length = 0.0;    ///< Auto only, > 0 (h_sub, mesh units)
+  std::size_t max_vertices = 40'000'000;  ///< refuse to build a larger M_sub (Error Usage)
+};
+
+struct SubdividedMesh {
+  TriangleMesh mesh;         ///< M_sub; its first vertices are the input's, in the same order
+  double longest_edge = 0.0; ///< the longest edge of M_sub
+  int levels = 0;            ///< uniform levels applied (0 for Auto)
+};
+
+/// Builds M_sub. Preconditions: `mesh` is edge-manifold (after repair_mesh()).
+/// Throws Error(Usage) when the result would exceed max_vertices. Thread-safe.
+[[nodiscard]] SubdividedMesh subdivide_midpoint(const TriangleMesh& mesh,
+                                                const SubdivisionOptions& options);
+
+}  // namespace bluenoise

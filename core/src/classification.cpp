@@ -1,0 +1,196 @@
+// SPDX-License-Identifier: MIT
+#include "bluenoise/classification.h"
+
+#include "bluenoise/errors.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/enumerable_thread_specific.h>
+#include <oneapi/tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace bluenoise {
+namespace {
+
+struct FaceData {
+  std::vector<Vec3> normals;
+  std::vector<Vec3> centroids;
+  std::vector<double> areas;
+};
+
+FaceData face_data(const TriangleMesh& mesh) {
+  FaceData d;
+  const std::size_t nf = mesh.triangles.size();
+  d.normals.resize(nf);
+  d.centroids.resize(nf);
+  d.areas.resize(nf);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 4096), [&](const auto& r) {
+    for (std::size_t f = r.begin(); f != r.end(); ++f) {
+      const auto& [a, b, c] = mesh.triangles[f];
+      const Vec3 cross =
+          (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
+      const double norm = cross.norm();
+      d.areas[f] = 0.5 * norm;
+      d.normals[f] = norm > 0.0 ? Vec3(cross / norm) : Vec3::Zero();
+      d.centroids[f] = (mesh.positions[a] + mesh.positions[b] + mesh.positions[c]) / 3.0;
+    }
+  });
+  return d;
+}
+
+std::array<double, 3> normalised_eigenvalues(const Eigen::Matrix3d& tensor) {
+  const double trace = tensor.trace();
+  if (!(trace > 0.0)) return {1.0, 0.0, 0.0};
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+  solver.computeDirect(tensor / trace, Eigen::EigenvaluesOnly);
+  const Vec3 ev = solver.eigenvalues().cwiseMax(0.0);  // ascending
+  const double sum = ev.sum();
+  return {ev[2] / sum, ev[1] / sum, ev[0] / sum};
+}
+
+/// Per-thread scratch for neighbourhood searches: visit stamps instead of clearing arrays.
+struct Scratch {
+  std::vector<std::uint32_t> vertex_stamp, face_stamp;
+  std::uint32_t stamp = 0;
+  std::vector<Index> queue, faces;
+};
+
+/// Gathers the vertices within Euclidean distance sigma of v that are connected to v through
+/// such vertices, and the faces around them whose centroid is within sigma (plus v's own faces).
+class Neighbourhood {
+ public:
+  Neighbourhood(const TriangleMesh& mesh, const VertexAdjacency& adjacency, const FaceData& faces,
+                double sigma)
+      : mesh_(mesh), adjacency_(adjacency), faces_(faces), sigma_(sigma),
+        scratch_([&] {
+          Scratch s;
+          s.vertex_stamp.assign(mesh.positions.size(), 0);
+          s.face_stamp.assign(mesh.triangles.size(), 0);
+          return s;
+        }) {}
+
+  /// Returns the vertices reached (in s.queue) and the faces (in s.faces).
+  Scratch& gather(Index v) {
+    Scratch& s = scratch_.local();
+    if (++s.stamp == 0) {  // wrapped: reset
+      std::fill(s.vertex_stamp.begin(), s.vertex_stamp.end(), 0);
+      std::fill(s.face_stamp.begin(), s.face_stamp.end(), 0);
+      s.stamp = 1;
+    }
+    const Vec3& p = mesh_.positions[v];
+    const double sigma2 = sigma_ * sigma_;
+    s.queue.assign(1, v);
+    s.faces.clear();
+    s.vertex_stamp[v] = s.stamp;
+    for (std::size_t head = 0; head < s.queue.size(); ++head) {
+      const Index u = s.queue[head];
+      for (Index f : adjacency_.triangles(u)) {
+        if (s.face_stamp[f] == s.stamp) continue;
+        if (u == v || (faces_.centroids[f] - p).squaredNorm() <= sigma2) {
+          s.face_stamp[f] = s.stamp;
+          s.faces.push_back(f);
+        }
+      }
+      for (Index w : adjacency_.neighbors(u)) {
+        if (s.vertex_stamp[w] == s.stamp) continue;
+        if ((mesh_.positions[w] - p).squaredNorm() > sigma2) continue;
+        s.vertex_stamp[w] = s.stamp;
+        s.queue.push_back(w);
+      }
+    }
+    return s;
+  }
+
+ private:
+  const TriangleMesh& mesh_;
+  const VertexAdjacency& adjacency_;
+  const FaceData& faces_;
+  double sigma_;
+  tbb::enumerable_thread_specific<Scratch> scratch_;
+};
+
+}  // namespace
+
+Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                                 const ClassificationOptions& options) {
+  const std::size_t n = mesh.positions.size();
+  Classification result;
+  result.sigma = options.sigma > 0.0
+                     ? options.sigma
+                     : options.sigma_fraction * bounding_box(mesh.positions).diagonal();
+  if (!(result.sigma > 0.0) || !std::isfinite(result.sigma))
+    throw Error(ErrorCode::Usage, "classification: sigma must be a positive length");
+  const double sigma = result.sigma;
+  const FaceData faces = face_data(mesh);
+  Neighbourhood neighbourhood(mesh, adjacency, faces, sigma);
+
+  result.eigenvalues.resize(n);
+  result.classes.assign(n, VertexClass::Smooth);
+  std::vector<std::uint8_t> corner_candidate(n, 0);
+  const double ring_sharp = options.ring_fraction * options.sharp_threshold;
+  const double ring_corner = options.ring_fraction * options.corner_threshold;
+
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
+    for (std::size_t vi = range.begin(); vi != range.end(); ++vi) {
+      const auto v = static_cast<Index>(vi);
+      const Vec3& p = mesh.positions[v];
+      // One-ring tensor: does v lie on a bend of M_sub at all?
+      Eigen::Matrix3d ring = Eigen::Matrix3d::Zero();
+      for (Index f : adjacency.triangles(v))
+        ring += faces.areas[f] * faces.normals[f] * faces.normals[f].transpose();
+      const auto ring_ev = normalised_eigenvalues(ring);
+
+      const Scratch& s = neighbourhood.gather(v);
+      double area_max = 0.0;
+      for (Index f : s.faces) area_max = std::max(area_max, faces.areas[f]);
+      Eigen::Matrix3d tensor = Eigen::Matrix3d::Zero();
+      if (area_max > 0.0) {
+        for (Index f : s.faces) {
+          const double w = faces.areas[f] / area_max *
+                           std::exp(-(p - faces.centroids[f]).norm() / (sigma / 3.0));
+          tensor += w * faces.normals[f] * faces.normals[f].transpose();
+        }
+      }
+      const auto ev = normalised_eigenvalues(tensor);
+      result.eigenvalues[v] = ev;
+      if (ev[1] >= options.sharp_threshold && ring_ev[1] >= ring_sharp)
+        result.classes[v] = VertexClass::Sharp;
+      if (ev[2] >= options.corner_threshold && ring_ev[2] >= ring_corner) corner_candidate[v] = 1;
+    }
+  });
+
+  // Non-maximum suppression: a corner is the strongest candidate within sigma; the others keep
+  // the class given above (sharp: they sit on the creases that meet at the corner).
+  std::vector<Index> candidates;
+  for (std::size_t v = 0; v < n; ++v)
+    if (corner_candidate[v]) candidates.push_back(static_cast<Index>(v));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, candidates.size(), 16), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      const Index v = candidates[i];
+      const double strength = result.eigenvalues[v][2];
+      const Scratch& s = neighbourhood.gather(v);
+      const bool is_max = std::none_of(s.queue.begin(), s.queue.end(), [&](Index u) {
+        if (u == v || !corner_candidate[u]) return false;
+        const double other = result.eigenvalues[u][2];
+        return other > strength || (other == strength && u < v);
+      });
+      if (is_max) result.classes[v] = VertexClass::Corner;
+    }
+  });
+
+  for (VertexClass c : result.classes) ++result.counts[static_cast<std::size_t>(c)];
+  return result;
+}
+
+Classification uniform_classification(std::size_t vertex_count) {
+  Classification result;
+  result.classes.assign(vertex_count, VertexClass::Smooth);
+  result.eigenvalues.assign(vertex_count, {1.0, 0.0, 0.0});
+  result.counts = {0, 0, vertex_count};
+  return result;
+}
+
+}  // namespace bluenoise

@@ -1,0 +1,99 @@
+// SPDX-License-Identifier: MIT
+#include "bluenoise/geodesic.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+
+namespace bluenoise {
+namespace {
+
+/// Fast-marching update of C from the finalised A and B of triangle (A, B, C): unfold a virtual
+/// point source S with |SA| = da, |SB| = db on the far side of AB and return |SC| when the ray
+/// S->C crosses segment AB; otherwise infinity (the edge updates cover that case).
+double triangle_update(const Vec3& a, const Vec3& b, const Vec3& c, double da, double db) {
+  const Vec3 ab = b - a;
+  const double len = ab.norm();
+  if (!(len > 0.0)) return GeodesicSearch::kInfinity;
+  const Vec3 ex = ab / len;
+  const Vec3 ac = c - a;
+  const double cx = ac.dot(ex);
+  const double cy = (ac - cx * ex).norm();
+  const double sx = (da * da - db * db + len * len) / (2.0 * len);
+  const double sy2 = da * da - sx * sx;
+  if (sy2 < 0.0 || !(cy > 0.0)) return GeodesicSearch::kInfinity;
+  const double sy = -std::sqrt(sy2);
+  const double x0 = sx + (cx - sx) * (-sy / (cy - sy));
+  if (x0 < 0.0 || x0 > len) return GeodesicSearch::kInfinity;
+  return std::hypot(cx - sx, cy - sy);
+}
+
+}  // namespace
+
+GeodesicSearch::GeodesicSearch(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                               Geodesic method)
+    : mesh_(mesh),
+      adjacency_(adjacency),
+      method_(method),
+      distance_(mesh.positions.size(), kInfinity),
+      final_(mesh.positions.size(), 0) {}
+
+bool GeodesicSearch::grow(Index source, double radius, const std::uint8_t* stop) {
+  const Index sources[] = {source};
+  return run(sources, radius, stop, nullptr);
+}
+
+void GeodesicSearch::relax_field(std::span<const Index> sources, std::vector<double>& field) {
+  run(sources, kInfinity, nullptr, &field);
+}
+
+void GeodesicSearch::update(Index w, double candidate, const std::vector<double>* field) {
+  if (final_[w] || !(candidate < distance_[w])) return;
+  if (field != nullptr && !(candidate < (*field)[w])) return;
+  if (distance_[w] == kInfinity) touched_.push_back(w);
+  distance_[w] = candidate;
+  heap_.emplace_back(candidate, w);
+  std::push_heap(heap_.begin(), heap_.end(), std::greater<>{});
+}
+
+bool GeodesicSearch::run(std::span<const Index> sources, double radius, const std::uint8_t* stop,
+                         std::vector<double>* field) {
+  reset();
+  for (Index s : sources) update(s, 0.0, field);
+  const auto& p = mesh_.positions;
+  bool complete = true;
+  while (!heap_.empty()) {
+    std::pop_heap(heap_.begin(), heap_.end(), std::greater<>{});
+    const auto [d, u] = heap_.back();
+    heap_.pop_back();
+    if (final_[u] || d > distance_[u]) continue;  // stale entry
+    if (!(d < radius)) break;
+    final_[u] = 1;
+    visited_.push_back({u, d});
+    if (field != nullptr) (*field)[u] = d;
+    if (stop != nullptr && stop[u] != 0) {
+      complete = false;
+      break;
+    }
+    for (Index w : adjacency_.neighbors(u)) update(w, d + (p[w] - p[u]).norm(), field);
+    if (method_ == Geodesic::Fmm) {
+      for (const auto& [j, k] : adjacency_.opposite_edges(u)) {
+        if (final_[j]) update(k, triangle_update(p[u], p[j], p[k], d, distance_[j]), field);
+        if (final_[k]) update(j, triangle_update(p[u], p[k], p[j], d, distance_[k]), field);
+      }
+    }
+  }
+  return complete;
+}
+
+void GeodesicSearch::reset() {
+  for (Index v : touched_) {
+    distance_[v] = kInfinity;
+    final_[v] = 0;
+  }
+  touched_.clear();
+  visited_.clear();
+  heap_.clear();
+}
+
+}  // namespace bluenoise

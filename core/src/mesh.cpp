@@ -1,0 +1,224 @@
+// SPDX-License-Identifier: MIT
+// Geometric helpers and topological statistics of indexed triangle meshes.
+#include "bluenoise/mesh.h"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cstdint>
+#include <numeric>
+#include <vector>
+
+namespace bluenoise {
+
+namespace {
+
+constexpr std::int64_t kNone = -1;
+
+class UnionFind {
+ public:
+  explicit UnionFind(std::size_t n) : parent_(n, 0) {
+    std::iota(parent_.begin(), parent_.end(), std::size_t{0});
+  }
+  std::size_t find(std::size_t x) {
+    while (parent_[x] != x) {
+      parent_[x] = parent_[parent_[x]];
+      x = parent_[x];
+    }
+    return x;
+  }
+  void unite(std::size_t a, std::size_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
+  }
+
+ private:
+  std::vector<std::size_t> parent_;
+};
+
+/// Undirected edges of a triangle soup: corners (3 * face + local edge, the edge running from
+/// corner `local` to corner `local + 1`) grouped by edge, groups ordered by (min, max) vertex.
+struct EdgeTable {
+  std::vector<std::uint32_t> corners;       // grouped corners
+  std::vector<std::size_t> group_begin;     // group g is corners[group_begin[g], group_begin[g+1])
+};
+
+EdgeTable build_edge_table(const TriangleMesh& mesh) {
+  const auto& tris = mesh.triangles;
+  const std::size_t nv = mesh.positions.size();
+  // Bucket the corners by the smaller vertex of their edge (counting sort), then sort each small
+  // bucket by (larger vertex, corner) packed in one integer: linear in practice, deterministic.
+  std::vector<std::size_t> start(nv + 1, 0);
+  for (const auto& t : tris)
+    for (int i = 0; i < 3; ++i) ++start[std::min(t[i], t[(i + 1) % 3]) + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<std::uint64_t> bucket(3 * tris.size());
+  std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t f = 0; f < tris.size(); ++f)
+    for (int i = 0; i < 3; ++i) {
+      const Index a = tris[f][i];
+      const Index b = tris[f][(i + 1) % 3];
+      bucket[fill[std::min(a, b)]++] = (std::uint64_t{std::max(a, b)} << 32) | (3 * f + i);
+    }
+  EdgeTable table;
+  table.corners.reserve(bucket.size());
+  for (std::size_t v = 0; v < nv; ++v) {
+    const auto first = bucket.begin() + static_cast<std::ptrdiff_t>(start[v]);
+    const auto last = bucket.begin() + static_cast<std::ptrdiff_t>(start[v + 1]);
+    std::sort(first, last);
+    for (auto it = first; it != last; ++it) {
+      if (it == first || (*it >> 32) != (*(it - 1) >> 32))
+        table.group_begin.push_back(table.corners.size());
+      table.corners.push_back(static_cast<std::uint32_t>(*it & 0xffffffffu));
+    }
+  }
+  table.group_begin.push_back(table.corners.size());
+  return table;
+}
+
+/// Counts boundary loops by walking boundary half-edges around each vertex's fan; this resolves
+/// loops pinched at one vertex. Needs an edge-manifold, consistently oriented mesh.
+/// `twin[c]` is the opposite corner across c's edge, or kNone on the boundary.
+/// Returns kNone when the walk finds the mesh is not in that state.
+std::int64_t walk_boundary_loops(const TriangleMesh& mesh, const std::vector<std::int64_t>& twin) {
+  const auto& tris = mesh.triangles;
+  const std::size_t nc = twin.size();
+  std::vector<bool> visited(nc, false);
+  std::int64_t loops = 0;
+  for (std::size_t start = 0; start < nc; ++start) {
+    if (twin[start] != kNone || visited[start]) continue;
+    ++loops;
+    std::size_t h = start;
+    while (!visited[h]) {
+      visited[h] = true;
+      // Rotate around the head vertex of h until the next boundary half-edge out of it.
+      std::size_t c = 3 * (h / 3) + (h % 3 + 1) % 3;  // corner leaving the head vertex, same face
+      std::size_t steps = 0;
+      while (twin[c] != kNone) {
+        const auto t = static_cast<std::size_t>(twin[c]);  // runs into the head vertex
+        c = 3 * (t / 3) + (t % 3 + 1) % 3;
+        if (++steps > tris.size()) return kNone;
+      }
+      h = c;
+    }
+    if (h != start) return kNone;  // entered a cycle elsewhere: not a permutation
+  }
+  return loops;
+}
+
+}  // namespace
+
+double triangle_area(const TriangleMesh& mesh, std::size_t t) {
+  const auto& tri = mesh.triangles[t];
+  const Vec3& a = mesh.positions[tri[0]];
+  return 0.5 * (mesh.positions[tri[1]] - a).cross(mesh.positions[tri[2]] - a).norm();
+}
+
+Vec3 triangle_normal(const TriangleMesh& mesh, std::size_t t) {
+  const auto& tri = mesh.triangles[t];
+  const Vec3& a = mesh.positions[tri[0]];
+  const Vec3 n = (mesh.positions[tri[1]] - a).cross(mesh.positions[tri[2]] - a);
+  const double len = n.norm();
+  return len > 0.0 ? Vec3(n / len) : Vec3::Zero();
+}
+
+double surface_area(const TriangleMesh& mesh) {
+  double area = 0.0;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) area += triangle_area(mesh, t);
+  return area;
+}
+
+BoundingBox bounding_box(const std::vector<Vec3>& points) {
+  BoundingBox box;
+  if (points.empty()) return box;
+  box.min = box.max = points.front();
+  for (const Vec3& p : points) {
+    box.min = box.min.cwiseMin(p);
+    box.max = box.max.cwiseMax(p);
+  }
+  return box;
+}
+
+std::vector<Vec3> vertex_normals(const TriangleMesh& mesh) {
+  std::vector<Vec3> normals(mesh.positions.size(), Vec3::Zero());
+  for (const auto& tri : mesh.triangles) {
+    const Vec3& a = mesh.positions[tri[0]];
+    // The cross product's length is twice the area: this is the area weighting.
+    const Vec3 n = (mesh.positions[tri[1]] - a).cross(mesh.positions[tri[2]] - a);
+    for (Index v : tri) normals[v] += n;
+  }
+  for (Vec3& n : normals) {
+    const double len = n.norm();
+    n = len > 0.0 ? Vec3(n / len) : Vec3::Zero();
+  }
+  return normals;
+}
+
+TopologyStats topology_stats(const TriangleMesh& mesh) {
+  TopologyStats stats;
+  const auto& tris = mesh.triangles;
+  const std::size_t nv = mesh.positions.size();
+  stats.faces = tris.size();
+
+  std::vector<bool> referenced(nv, false);
+  for (const auto& t : tris)
+    for (Index v : t) referenced[v] = true;
+  stats.vertices = static_cast<std::size_t>(std::count(referenced.begin(), referenced.end(), true));
+
+  const EdgeTable table = build_edge_table(mesh);
+  const std::size_t groups = table.group_begin.size() - 1;
+  stats.edges = groups;
+  std::vector<std::int64_t> twin(3 * tris.size(), kNone);
+  bool can_walk = true;
+  auto tail = [&](std::uint32_t c) { return tris[c / 3][c % 3]; };
+  for (std::size_t g = 0; g < groups; ++g) {
+    const std::size_t size = table.group_begin[g + 1] - table.group_begin[g];
+    if (size > 2) {
+      ++stats.nonmanifold_edges;
+      can_walk = false;
+    } else if (size == 2) {
+      const std::uint32_t a = table.corners[table.group_begin[g]];
+      const std::uint32_t b = table.corners[table.group_begin[g] + 1];
+      if (tail(a) == tail(b)) can_walk = false;  // both faces run the edge the same way
+      twin[a] = b;
+      twin[b] = a;
+    }
+  }
+
+  std::int64_t loops = can_walk ? walk_boundary_loops(mesh, twin) : kNone;
+  if (loops == kNone) {
+    // Non-manifold or inconsistently oriented: connected components of the boundary edges.
+    UnionFind uf(nv);
+    std::vector<bool> on_boundary(nv, false);
+    for (std::size_t g = 0; g < groups; ++g) {
+      if (table.group_begin[g + 1] - table.group_begin[g] != 1) continue;
+      const std::uint32_t c = table.corners[table.group_begin[g]];
+      const Index a = tris[c / 3][c % 3];
+      const Index b = tris[c / 3][(c % 3 + 1) % 3];
+      on_boundary[a] = on_boundary[b] = true;
+      uf.unite(a, b);
+    }
+    loops = 0;
+    for (std::size_t v = 0; v < nv; ++v)
+      if (on_boundary[v] && uf.find(v) == v) ++loops;
+  }
+  stats.boundary_loops = static_cast<std::size_t>(loops);
+
+  UnionFind uf(nv);
+  for (const auto& t : tris) {
+    uf.unite(t[0], t[1]);
+    uf.unite(t[0], t[2]);
+  }
+  for (std::size_t v = 0; v < nv; ++v)
+    if (referenced[v] && uf.find(v) == v) ++stats.components;
+
+  stats.euler_characteristic = static_cast<long>(stats.vertices) - static_cast<long>(stats.edges) +
+                               static_cast<long>(stats.faces);
+  stats.genus = (2 * static_cast<long>(stats.components) - static_cast<long>(stats.boundary_loops) -
+                 stats.euler_characteristic) /
+                2;
+  return stats;
+}
+
+}  // namespace bluenoise

@@ -1,0 +1,127 @@
+// SPDX-License-Identifier: MIT
+#include "bluenoise/pipeline.h"
+
+#include "bluenoise/errors.h"
+#include "bluenoise/mesh_topology.h"
+
+#include <sys/resource.h>
+
+#include <chrono>
+
+namespace bluenoise {
+namespace {
+
+class Stopwatch {
+ public:
+  /// Milliseconds since construction or the previous lap.
+  double lap() {
+    const auto now = std::chrono::steady_clock::now();
+    const double ms = std::chrono::duration<double, std::milli>(now - last_).count();
+    last_ = now;
+    return ms;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace
+
+PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& options) {
+  PipelineResult result;
+  SamplingReport& report = result.report;
+  report.options = options;
+  report.area = surface_area(mesh);
+  report.bbox_diagonal = bounding_box(mesh.positions).diagonal();
+  if (!(report.area > 0.0))
+    throw Error(ErrorCode::InvalidInput, "the mesh has zero area: nothing to sample");
+
+  Stopwatch clock;
+  SubdivisionOptions sub_options{.mode = options.subdivision,
+                                 .levels = options.subdivision_levels,
+                                 .max_vertices = options.max_subdivided_vertices};
+  if (options.subdivision == SubdivisionMode::Auto) {
+    const double r_min = minimum_radius(report.area, options.sampling.target_samples,
+                                        options.sampling.alpha);
+    sub_options.max_edge_length = options.auto_edge_fraction * r_min;
+    report.h_sub = sub_options.max_edge_length;
+  }
+  const SubdividedMesh sub = subdivide_midpoint(mesh, sub_options);
+  report.subdivided_vertices = sub.mesh.positions.size();
+  report.subdivided_triangles = sub.mesh.triangles.size();
+  report.subdivided_longest_edge = sub.longest_edge;
+  report.timings.subdivide = clock.lap();
+
+  const VertexAdjacency adjacency(sub.mesh);
+  const Classification classification =
+      options.features == FeatureMode::Classify
+          ? classify_vertices(sub.mesh, adjacency, options.classification)
+          : uniform_classification(sub.mesh.positions.size());
+  report.sigma = classification.sigma;
+  report.vertex_classes = classification.counts;
+  report.timings.classify = clock.lap();
+
+  SamplingResult sampled = sample_surface(sub.mesh, adjacency, classification, options.sampling);
+  report.timings.sample = clock.lap();
+  report.r_min = sampled.r_min;
+  report.sample_classes = sampled.counts;
+  report.samples = sampled.samples.size();
+  report.trials = sampled.trials;
+  report.passes = sampled.passes;
+  report.inserted = sampled.inserted;
+  report.radius_scale = sampled.radius_scale;
+  result.samples = std::move(sampled.samples);
+  report.peak_rss_bytes = peak_rss_bytes();
+  return result;
+}
+
+PipelineResult sample_file(const std::filesystem::path& input, const PipelineOptions& options) {
+  Stopwatch clock;
+  LoadedMesh loaded = read_mesh(input);
+  const double load_ms = clock.lap();
+  RepairResult repaired = repair_mesh(loaded.mesh, input.string(), options.repair);
+  const double repair_ms = clock.lap();
+
+  PipelineResult result = sample_mesh(repaired.mesh, options);
+  SamplingReport& report = result.report;
+  report.input = input.string();
+  report.format = to_string(loaded.format);
+  report.file_bytes = loaded.file_bytes;
+  report.input_vertices = loaded.mesh.positions.size();
+  report.input_triangles = loaded.mesh.triangles.size();
+  report.input_polygons = loaded.polygons;
+  report.triangulated_polygons = loaded.triangulated_polygons;
+  report.repair = repaired.report;
+  report.timings.load = load_ms;
+  report.timings.repair = repair_ms;
+  return result;
+}
+
+std::size_t peak_rss_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<std::size_t>(usage.ru_maxrss) * 1024;
+}
+
+const char* to_string(Geodesic g) { return g == Geodesic::Dijkstra ? "dijkstra" : "fmm"; }
+const char* to_string(CountMode c) { return c == CountMode::Exact ? "exact" : "approximate"; }
+const char* to_string(FeatureMode f) { return f == FeatureMode::Classify ? "classify" : "uniform"; }
+const char* to_string(VertexClass c) {
+  switch (c) {
+    case VertexClass::Corner: return "corner";
+    case VertexClass::Sharp: return "sharp";
+    case VertexClass::Smooth: return "smooth";
+  }
+  return "smooth";
+}
+const char* to_string(MeshFormat f) {
+  switch (f) {
+    case MeshFormat::Off: return "off";
+    case MeshFormat::Obj: return "obj";
+    case MeshFormat::Ply: return "ply";
+    case MeshFormat::Stl: return "stl";
+  }
+  return "off";
+}
+
+}  // namespace bluenoise

@@ -1,0 +1,188 @@
+// SPDX-License-Identifier: MIT
+#include "bluenoise/sampling.h"
+
+#include "bluenoise/errors.h"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+namespace bluenoise {
+namespace {
+
+/// splitmix64: a tiny, portable generator, so the shuffle is the same on every platform.
+class Random {
+ public:
+  explicit Random(std::uint64_t seed) : state_(seed) {}
+  std::uint64_t next() {
+    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+  }
+  /// Uniform in [0, bound), unbiased (rejection).
+  std::uint64_t below(std::uint64_t bound) {
+    const std::uint64_t limit = -bound % bound;  // 2^64 mod bound
+    for (;;) {
+      const std::uint64_t r = next();
+      if (r >= limit) return r % bound;
+    }
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+/// Corners, then sharp, then smooth vertices; each class shuffled (Fisher-Yates).
+std::vector<Index> candidate_order(const Classification& classification, std::uint64_t seed) {
+  std::vector<Index> order;
+  order.reserve(classification.classes.size());
+  Random random(seed);
+  for (VertexClass cls : {VertexClass::Corner, VertexClass::Sharp, VertexClass::Smooth}) {
+    const std::size_t begin = order.size();
+    for (std::size_t v = 0; v < classification.classes.size(); ++v)
+      if (classification.classes[v] == cls) order.push_back(static_cast<Index>(v));
+    for (std::size_t i = order.size() - begin; i > 1; --i)
+      std::swap(order[begin + i - 1], order[begin + random.below(i)]);
+  }
+  return order;
+}
+
+/// One maximal dart-throwing pass with radii scale * R(v).
+struct Pass {
+  std::vector<Index> samples;
+  std::size_t trials = 0;
+};
+
+Pass throw_darts(GeodesicSearch& search, const std::vector<Index>& order,
+                 const std::vector<double>& radii, double scale, std::vector<std::uint8_t>& taken) {
+  Pass pass;
+  std::vector<std::uint8_t> covered(radii.size(), 0);
+  std::fill(taken.begin(), taken.end(), 0);
+  for (Index v : order) {
+    if (covered[v]) continue;
+    ++pass.trials;
+    // Reject as soon as an accepted sample lies within R(v); a failed dart removes only v.
+    if (!search.grow(v, scale * radii[v], taken.data())) continue;
+    taken[v] = 1;
+    pass.samples.push_back(v);
+    for (const auto& visit : search.visited()) covered[visit.vertex] = 1;
+  }
+  return pass;
+}
+
+/// Farthest-point insertion until `target` samples: each step adds the vertex with the largest
+/// distance to the samples relative to its own radius. Returns the smallest such ratio used.
+double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii,
+                       std::size_t target, std::vector<Index>& samples,
+                       std::vector<std::uint8_t>& taken) {
+  std::vector<double> field(radii.size(), GeodesicSearch::kInfinity);
+  search.relax_field(samples, field);
+  using Entry = std::pair<double, Index>;
+  std::vector<Entry> heap;
+  heap.reserve(radii.size());
+  for (std::size_t v = 0; v < radii.size(); ++v)
+    if (!taken[v]) heap.emplace_back(field[v] / radii[v], static_cast<Index>(v));
+  std::make_heap(heap.begin(), heap.end());
+  double smallest = GeodesicSearch::kInfinity;
+  while (samples.size() < target && !heap.empty()) {
+    std::pop_heap(heap.begin(), heap.end());
+    const auto [key, v] = heap.back();
+    heap.pop_back();
+    if (taken[v] || key != field[v] / radii[v]) continue;  // stale: the field has dropped
+    smallest = std::min(smallest, key);
+    taken[v] = 1;
+    samples.push_back(v);
+    const Index source[] = {v};
+    search.relax_field(source, field);
+    for (const auto& visit : search.visited()) {
+      if (taken[visit.vertex]) continue;
+      heap.emplace_back(field[visit.vertex] / radii[visit.vertex], visit.vertex);
+      std::push_heap(heap.begin(), heap.end());
+    }
+  }
+  return smallest;
+}
+
+Vec3 vertex_normal(const TriangleMesh& mesh, const VertexAdjacency& adjacency, Index v) {
+  Vec3 sum = Vec3::Zero();
+  for (Index f : adjacency.triangles(v)) {
+    const auto& [a, b, c] = mesh.triangles[f];
+    sum += (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
+  }
+  const double norm = sum.norm();
+  return norm > 0.0 ? Vec3(sum / norm) : Vec3::Zero();
+}
+
+}  // namespace
+
+double minimum_radius(double area, std::size_t n, double alpha) {
+  return alpha * std::sqrt(area / (std::numbers::pi * static_cast<double>(n)));
+}
+
+std::vector<double> vertex_radii(const Classification& classification, double r_min,
+                                 const SamplingOptions& options) {
+  std::vector<double> radii(classification.classes.size());
+  for (std::size_t v = 0; v < radii.size(); ++v) {
+    const double c = options.c[static_cast<std::size_t>(classification.classes[v])];
+    const auto& ev = classification.eigenvalues[v];
+    radii[v] = r_min * (std::exp(c * ev[1]) + std::exp(c * ev[2]));
+  }
+  return radii;
+}
+
+SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                              const Classification& classification,
+                              const SamplingOptions& options) {
+  const std::size_t n_vertices = mesh.positions.size();
+  const std::size_t target = options.target_samples;
+  if (target == 0) throw Error(ErrorCode::Usage, "the target sample count must be at least 1");
+  if (!(options.alpha > 0.0)) throw Error(ErrorCode::Usage, "alpha must be positive");
+  if (options.count == CountMode::Exact && target > n_vertices)
+    throw Error(ErrorCode::Usage, "exact mode asks for " + std::to_string(target) +
+                                      " samples but M_sub has only " +
+                                      std::to_string(n_vertices) +
+                                      " vertices; use a finer --subdivision");
+  SamplingResult result;
+  result.r_min = minimum_radius(surface_area(mesh), target, options.alpha);
+  const std::vector<double> radii = vertex_radii(classification, result.r_min, options);
+  const std::vector<Index> order = candidate_order(classification, options.seed);
+  GeodesicSearch search(mesh, adjacency, options.geodesic);
+  std::vector<std::uint8_t> taken(n_vertices, 0);
+
+  // Exact mode starts ~4% above the calibrated radius so one pass lands a little under N,
+  // then fills the largest gaps. A pass that still overshoots is redone at a larger radius.
+  double scale = options.count == CountMode::Exact ? 1.04 : 1.0;
+  Pass pass = throw_darts(search, order, radii, scale, taken);
+  result.trials = pass.trials;
+  result.passes = 1;
+  if (options.count == CountMode::Exact) {
+    while (pass.samples.size() > target) {
+      scale *= 1.02 * std::sqrt(static_cast<double>(pass.samples.size()) /
+                                static_cast<double>(target));
+      pass = throw_darts(search, order, radii, scale, taken);
+      result.trials += pass.trials;
+      ++result.passes;
+    }
+    const std::size_t before = pass.samples.size();
+    const double ratio = insert_farthest(search, radii, target, pass.samples, taken);
+    result.inserted = pass.samples.size() - before;
+    result.radius_scale = std::min(scale, ratio);
+  }
+
+  result.vertices = std::move(pass.samples);
+  SampleSet& s = result.samples;
+  for (Index v : result.vertices) {
+    s.positions.push_back(mesh.positions[v]);
+    s.normals.push_back(vertex_normal(mesh, adjacency, v));
+    s.classes.push_back(classification.classes[v]);
+    s.radii.push_back(result.radius_scale * radii[v]);
+    ++result.counts[static_cast<std::size_t>(classification.classes[v])];
+  }
+  return result;
+}
+
+}  // namespace bluenoise

@@ -1,0 +1,190 @@
+// SPDX-License-Identifier: MIT
+#include "bluenoise/subdivision.h"
+
+#include "bluenoise/errors.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <queue>
+#include <string>
+#include <utility>
+
+namespace bluenoise {
+namespace {
+
+constexpr std::int64_t kNoTwin = -1;
+
+[[noreturn]] void throw_too_large(std::size_t limit) {
+  throw Error(ErrorCode::Usage, "midpoint subdivision would exceed the limit of " +
+                                    std::to_string(limit) +
+                                    " M_sub vertices; lower the sample count or the subdivision");
+}
+
+/// Triangle soup with half-edge twins: half-edge 3t+i runs from corner i to corner i+1 of t.
+/// Splitting an edge at its midpoint replaces each of its (one or two) triangles by two.
+class EdgeSplitter {
+ public:
+  EdgeSplitter(const TriangleMesh& mesh, std::size_t max_vertices)
+      : positions_(mesh.positions), max_vertices_(max_vertices) {
+    corners_.reserve(mesh.triangles.size() * 3);
+    for (const Triangle& t : mesh.triangles) corners_.insert(corners_.end(), t.begin(), t.end());
+    twins_.assign(corners_.size(), kNoTwin);
+    std::map<std::pair<Index, Index>, std::int64_t> open;  // directed edge -> half-edge
+    for (std::size_t h = 0; h < corners_.size(); ++h) {
+      const Index a = from(h), b = to(h);
+      if (auto it = open.find({b, a}); it != open.end()) {
+        twins_[h] = it->second;
+        twins_[static_cast<std::size_t>(it->second)] = static_cast<std::int64_t>(h);
+        open.erase(it);
+      } else {
+        open.emplace(std::pair{a, b}, static_cast<std::int64_t>(h));
+      }
+    }
+  }
+
+  [[nodiscard]] std::size_t half_edges() const { return corners_.size(); }
+  [[nodiscard]] double length(std::size_t h) const {
+    return (positions_[to(h)] - positions_[from(h)]).norm();
+  }
+
+  /// Splits the edge of half-edge h; calls `touched(h')` for each half-edge whose edge is new
+  /// or now lives at a different half-edge index.
+  template <class Touched>
+  void split(std::size_t h, Touched&& touched) {
+    if (positions_.size() >= max_vertices_) throw_too_large(max_vertices_);
+    const Index a = from(h), b = to(h);
+    const auto m = static_cast<Index>(positions_.size());
+    positions_.push_back(0.5 * (positions_[a] + positions_[b]));
+    const std::int64_t g = twins_[h];
+    const std::size_t t_new = split_side(h, m, touched);
+    if (g == kNoTwin) return;
+    const auto gs = static_cast<std::size_t>(g);
+    const std::size_t s_new = split_side(gs, m, touched);
+    // Pair the halves of the split edge: (a->m | m->a) and (m->b | b->m).
+    link(h, 3 * s_new);
+    link(3 * t_new, gs);
+  }
+
+  TriangleMesh take_mesh() {
+    TriangleMesh out;
+    out.positions = std::move(positions_);
+    out.triangles.resize(corners_.size() / 3);
+    for (std::size_t t = 0; t < out.triangles.size(); ++t)
+      out.triangles[t] = {corners_[3 * t], corners_[3 * t + 1], corners_[3 * t + 2]};
+    return out;
+  }
+
+ private:
+  [[nodiscard]] static std::size_t next(std::size_t h) { return h - h % 3 + (h % 3 + 1) % 3; }
+  [[nodiscard]] Index from(std::size_t h) const { return corners_[h]; }
+  [[nodiscard]] Index to(std::size_t h) const { return corners_[next(h)]; }
+  void link(std::size_t h, std::size_t g) {
+    twins_[h] = static_cast<std::int64_t>(g);
+    twins_[g] = static_cast<std::int64_t>(h);
+  }
+
+  // Triangle (a, b, c) with h = a->b becomes (a, m, c); a new triangle (m, b, c) is appended.
+  // Returns the new triangle's index. The twins across the split edge are left for the caller.
+  template <class Touched>
+  std::size_t split_side(std::size_t h, Index m, Touched&& touched) {
+    const std::size_t t = h / 3, hb = next(h), hc = next(hb);
+    const Index b = corners_[hb], c = corners_[hc];
+    const std::size_t t_new = corners_.size() / 3;
+    corners_.insert(corners_.end(), {m, b, c});
+    twins_.insert(twins_.end(), {kNoTwin, kNoTwin, kNoTwin});
+    const std::int64_t bc_twin = twins_[hb];
+    corners_[hb] = m;  // t is now (a, m, c): hb runs m->c
+    twins_[3 * t_new + 1] = bc_twin;  // b->c moved to the new triangle
+    if (bc_twin != kNoTwin) twins_[static_cast<std::size_t>(bc_twin)] =
+        static_cast<std::int64_t>(3 * t_new + 1);
+    link(hb, 3 * t_new + 2);  // m->c | c->m
+    twins_[h] = kNoTwin;
+    touched(h);               // a->m
+    touched(hb);              // m->c
+    touched(3 * t_new);       // m->b
+    touched(3 * t_new + 1);   // b->c (moved)
+    (void)t;
+    return t_new;
+  }
+
+  std::vector<Vec3> positions_;
+  std::vector<Index> corners_;
+  std::vector<std::int64_t> twins_;
+  std::size_t max_vertices_;
+};
+
+/// Longest-edge-first bisection until every edge is at most h.
+TriangleMesh subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t max_vertices) {
+  EdgeSplitter splitter(mesh, max_vertices);
+  using Entry = std::pair<double, std::size_t>;  // (length, half-edge); ties: larger index first
+  std::priority_queue<Entry> queue;
+  auto push = [&](std::size_t e) {
+    const double len = splitter.length(e);
+    if (len > h) queue.emplace(len, e);
+  };
+  for (std::size_t e = 0; e < splitter.half_edges(); ++e) push(e);
+  while (!queue.empty()) {
+    const auto [len, e] = queue.top();
+    queue.pop();
+    // Stale entry: the half-edge now holds another (shorter) edge; its edge was re-queued.
+    if (splitter.length(e) != len) continue;
+    splitter.split(e, push);
+  }
+  return splitter.take_mesh();
+}
+
+/// One uniform 1-to-4 split: a midpoint on every edge, four triangles per triangle.
+TriangleMesh split_one_to_four(const TriangleMesh& mesh, std::size_t max_vertices) {
+  TriangleMesh out;
+  out.positions = mesh.positions;
+  std::map<std::pair<Index, Index>, Index> midpoint;
+  auto mid = [&](Index a, Index b) {
+    const auto key = std::minmax(a, b);
+    auto [it, inserted] = midpoint.try_emplace({key.first, key.second}, 0);
+    if (inserted) {
+      if (out.positions.size() >= max_vertices) throw_too_large(max_vertices);
+      it->second = static_cast<Index>(out.positions.size());
+      out.positions.push_back(0.5 * (mesh.positions[a] + mesh.positions[b]));
+    }
+    return it->second;
+  };
+  out.triangles.reserve(mesh.triangles.size() * 4);
+  for (const auto& [a, b, c] : mesh.triangles) {
+    const Index ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
+    out.triangles.push_back({a, ab, ca});
+    out.triangles.push_back({ab, b, bc});
+    out.triangles.push_back({ca, bc, c});
+    out.triangles.push_back({ab, bc, ca});
+  }
+  return out;
+}
+
+double longest_edge(const TriangleMesh& mesh) {
+  double longest = 0.0;
+  for (const auto& t : mesh.triangles)
+    for (int i = 0; i < 3; ++i)
+      longest = std::max(longest, (mesh.positions[t[i]] - mesh.positions[t[(i + 1) % 3]]).norm());
+  return longest;
+}
+
+}  // namespace
+
+SubdividedMesh subdivide_midpoint(const TriangleMesh& mesh, const SubdivisionOptions& options) {
+  SubdividedMesh result;
+  if (options.mode == SubdivisionMode::Auto) {
+    if (!(options.max_edge_length > 0.0) || !std::isfinite(options.max_edge_length))
+      throw Error(ErrorCode::Usage, "subdivision: max_edge_length must be a positive length");
+    result.mesh = subdivide_to_length(mesh, options.max_edge_length, options.max_vertices);
+  } else {
+    if (options.levels < 0) throw Error(ErrorCode::Usage, "subdivision levels must be >= 0");
+    result.mesh = mesh;
+    for (int k = 0; k < options.levels; ++k)
+      result.mesh = split_one_to_four(result.mesh, options.max_vertices);
+    result.levels = options.levels;
+  }
+  result.longest_edge = longest_edge(result.mesh);
+  return result;
+}
+
+}  // namespace bluenoise

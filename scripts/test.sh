@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# The whole test suite: install dependencies, check formatting, build with warnings as errors
+# and run ctest; then a second build under AddressSanitizer + UndefinedBehaviorSanitizer and
+# ctest again. Exit status non-zero on any failure.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+bash scripts/install-deps.sh
+
+if [ ! -d ../shared/meshes ] && [ -z "${BLUENOISE_MESHES:-}" ]; then
+  echo "NOTE: ../shared/meshes is absent: tests that need the real meshes will be SKIPPED" >&2
+fi
+
+echo "== clang-format check"
+git ls-files '*.cpp' '*.h' | xargs clang-format --dry-run --Werror
+
+echo "== release build (-Werror) and tests"
+BUILD_DIR="$root/build" bash scripts/build.sh -DBLUENOISE_WERROR=ON
+ctest --test-dir "$root/build" --output-on-failure -j 2 --timeout 900
+
+echo "== ASan+UBSan build and tests"
+BUILD_DIR="$root/build-asan" BUILD_TYPE=RelWithDebInfo bash scripts/build.sh \
+  -DBLUENOISE_WERROR=ON -DBLUENOISE_SANITIZE=address,undefined -DBLUENOISE_BUILD_BENCH=OFF
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest --test-dir "$root/build-asan" --output-on-failure -j 2 --timeout 1800

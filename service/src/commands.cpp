@@ -1,0 +1,171 @@
+// SPDX-License-Identifier: MIT
+#include "bluenoise/service/commands.h"
+
+#include "bluenoise/errors.h"
+#include "bluenoise/mesh_io.h"
+#include "bluenoise/pipeline.h"
+#include "bluenoise/service/report_json.h"
+#include "bluenoise/shapes.h"
+
+#include <CLI/CLI.hpp>
+#include <oneapi/tbb/global_control.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <charconv>
+#include <chrono>
+#include <fstream>
+#include <memory>
+#include <new>
+#include <optional>
+#include <string>
+
+namespace bluenoise {
+namespace {
+
+struct SampleArgs {
+  std::string input;
+  std::size_t target = 1000;
+  std::string output;
+  std::uint64_t seed = 0;
+  bool exact = false;
+  bool uniform = false;
+  std::string report;
+  std::string geodesic = "fmm";
+  std::string subdivision = "auto";
+  double alpha = kDefaultAlpha;
+  int threads = 0;
+  bool ascii = false;
+};
+
+/// "auto" or a non-negative integer K.
+void parse_subdivision(const std::string& text, PipelineOptions& options) {
+  if (text == "auto") {
+    options.subdivision = SubdivisionMode::Auto;
+    return;
+  }
+  int levels = -1;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), levels);
+  if (ec != std::errc{} || end != text.data() + text.size() || levels < 0 || levels > 12)
+    throw Error(ErrorCode::Usage, "--subdivision must be 'auto' or an integer 0..12, not '" +
+                                      text + "'");
+  options.subdivision = SubdivisionMode::Uniform;
+  options.subdivision_levels = levels;
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw Error(ErrorCode::CannotCreateOutput, "cannot create '" + path + "'");
+  out << text;
+  out.close();
+  if (!out) throw Error(ErrorCode::Io, "cannot write '" + path + "'");
+}
+
+int run_sample(const SampleArgs& args) {
+  PipelineOptions options;
+  options.sampling.target_samples = args.target;
+  options.sampling.seed = args.seed;
+  options.sampling.count = args.exact ? CountMode::Exact : CountMode::Approximate;
+  options.sampling.geodesic = args.geodesic == "dijkstra" ? Geodesic::Dijkstra : Geodesic::Fmm;
+  options.sampling.alpha = args.alpha;
+  options.features = args.uniform ? FeatureMode::Uniform : FeatureMode::Classify;
+  parse_subdivision(args.subdivision, options);
+
+  std::optional<tbb::global_control> threads;
+  if (args.threads > 0)
+    threads.emplace(tbb::global_control::max_allowed_parallelism,
+                    static_cast<std::size_t>(args.threads));
+
+  PipelineResult result = sample_file(args.input, options);
+  SamplingReport& report = result.report;
+  const auto& t = report.timings;
+  spdlog::info("{}: {} vertices, {} triangles -> M_sub {} vertices (load {:.1f} ms, repair {:.1f} "
+               "ms, subdivide {:.1f} ms)",
+               args.input, report.input_vertices, report.input_triangles,
+               report.subdivided_vertices, t.load, t.repair, t.subdivide);
+  spdlog::info("classified {} corner / {} sharp / {} smooth vertices in {:.1f} ms",
+               report.vertex_classes[0], report.vertex_classes[1], report.vertex_classes[2],
+               t.classify);
+  spdlog::info("{} samples ({} corner, {} sharp, {} smooth) in {:.1f} ms", report.samples,
+               report.sample_classes[0], report.sample_classes[1], report.sample_classes[2],
+               t.sample);
+
+  const auto start = std::chrono::steady_clock::now();
+  write_samples_ply(args.output, result.samples,
+                    args.ascii ? PlyEncoding::Ascii : PlyEncoding::BinaryLittleEndian);
+  report.timings.write =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  report.peak_rss_bytes = peak_rss_bytes();
+  if (!args.report.empty()) write_text_file(args.report, report_to_json(report).dump(2) + "\n");
+  spdlog::info("wrote {} ({:.1f} ms); total {:.1f} ms", args.output, report.timings.write,
+               report.timings.total());
+  return 0;
+}
+
+int run_generate(const std::string& shape, const std::string& output) {
+  write_mesh(output, make_shape(shape), nullptr, PlyEncoding::BinaryLittleEndian);
+  spdlog::info("wrote {} to {}", shape, output);
+  return 0;
+}
+
+}  // namespace
+
+int run_command_line(int argc, char** argv) {
+  auto logger = spdlog::stderr_color_mt("bluenoise");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%^[%l]%$ %v");
+
+  CLI::App app{"bluenoise: feature-preserving blue-noise sampling of surface meshes"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(BLUENOISE_VERSION));
+
+  SampleArgs sample;
+  CLI::App* sample_cmd = app.add_subcommand("sample", "Sample one mesh to a PLY point set");
+  sample_cmd->add_option("input", sample.input, "Input mesh (OFF, OBJ, PLY, STL)")->required();
+  sample_cmd->add_option("-n,--samples", sample.target, "Target sample count N")
+      ->required()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100'000'000}));
+  sample_cmd->add_option("-o,--output", sample.output, "Output samples PLY")->required();
+  sample_cmd->add_option("--seed", sample.seed, "Random seed (same seed: same bytes)");
+  sample_cmd->add_flag("--exact", sample.exact, "Exactly N samples");
+  sample_cmd->add_flag("--uniform", sample.uniform, "No classification: constant radius");
+  sample_cmd->add_option("--report", sample.report, "Write a JSON report here");
+  sample_cmd->add_option("--geodesic", sample.geodesic, "Geodesic distance")
+      ->check(CLI::IsMember({"dijkstra", "fmm"}));
+  sample_cmd->add_option("--subdivision", sample.subdivision, "auto or K uniform 1-to-4 splits");
+  sample_cmd->add_option("--alpha", sample.alpha, "Radius factor alpha")
+      ->check(CLI::Range(1e-3, 10.0));
+  sample_cmd->add_option("--threads", sample.threads, "oneTBB threads (0: all cores)")
+      ->check(CLI::Range(0, 1024));
+  sample_cmd->add_flag("--ascii", sample.ascii, "ASCII PLY instead of binary");
+
+  std::string shape, shape_out;
+  CLI::App* generate_cmd =
+      app.add_subcommand("generate", "Write a generated test shape (cube, sphere, ...)");
+  generate_cmd->add_option("shape", shape, "Shape name")->required();
+  generate_cmd->add_option("-o,--output", shape_out, "Output mesh (.ply, .obj, .off)")
+      ->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : static_cast<int>(ErrorCode::Usage);
+  }
+  try {
+    if (*sample_cmd) return run_sample(sample);
+    if (*generate_cmd) return run_generate(shape, shape_out);
+  } catch (const Error& e) {
+    spdlog::error("{}", e.what());
+    return e.exit_code();
+  } catch (const std::bad_alloc&) {
+    spdlog::error("out of memory");
+    return static_cast<int>(ErrorCode::Internal);
+  } catch (const std::exception& e) {
+    spdlog::error("internal error: {}", e.what());
+    return static_cast<int>(ErrorCode::Internal);
+  }
+  return static_cast<int>(ErrorCode::Usage);
+}
+
+}  // namespace bluenoise

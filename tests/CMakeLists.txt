@@ -1,0 +1,31 @@
+# SPDX-License-Identifier: MIT
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(bluenoise_test_support STATIC test_support.cpp)
+target_include_directories(bluenoise_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(bluenoise_test_support PRIVATE BLUENOISE_MESH_DIR="${BLUENOISE_MESH_DIR}")
+target_link_libraries(bluenoise_test_support PUBLIC GTest::gtest nlohmann_json::nlohmann_json bluenoise_flags)
+
+# One GoogleTest executable per module.
+set(BLUENOISE_TESTS
+  test_mesh_io
+  test_mesh_repair
+  test_shapes
+  test_subdivision
+  test_classification
+  test_geodesic
+  test_sampling
+  test_pipeline
+  test_shared_meshes
+  test_cli
+)
+foreach(name IN LISTS BLUENOISE_TESTS)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
+    add_executable(${name} ${name}.cpp)
+    target_link_libraries(${name} PRIVATE bluenoise::core bluenoise_test_support GTest::gtest_main
+                          bluenoise_flags)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                         PROPERTIES ENVIRONMENT "BLUENOISE_BIN=$<TARGET_FILE:bluenoise>")
+  endif()
+endforeach()

@@ -1,0 +1,184 @@
+// SPDX-License-Identifier: MIT
+#include "bluenoise/classification.h"
+#include "bluenoise/mesh_topology.h"
+#include "bluenoise/shapes.h"
+#include "bluenoise/subdivision.h"
+
+#include <gtest/gtest.h>
+#include <oneapi/tbb/global_control.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <map>
+#include <numbers>
+
+namespace bluenoise {
+namespace {
+
+struct Subdivided {
+  TriangleMesh input;
+  TriangleMesh sub;
+};
+
+Subdivided subdivide(const std::string& shape, double fraction = 0.02) {
+  Subdivided s;
+  s.input = make_shape(shape);
+  const double h = fraction * bounding_box(s.input.positions).diagonal();
+  s.sub = subdivide_midpoint(s.input, {.mode = SubdivisionMode::Auto, .max_edge_length = h}).mesh;
+  return s;
+}
+
+Classification classify(const TriangleMesh& mesh) {
+  const VertexAdjacency adjacency(mesh);
+  return classify_vertices(mesh, adjacency, {});
+}
+
+/// The known answer from the input's geometry: feature edges have a dihedral angle above 30
+/// degrees; a point is sharp when it lies on a feature edge, a corner when it is an input vertex
+/// with three or more feature edges.
+class FeatureTruth {
+ public:
+  explicit FeatureTruth(const TriangleMesh& input) : input_(input) {
+    std::map<std::pair<Index, Index>, std::vector<std::size_t>> faces;
+    for (std::size_t t = 0; t < input.triangles.size(); ++t)
+      for (int i = 0; i < 3; ++i) {
+        const auto e = std::minmax(input.triangles[t][i], input.triangles[t][(i + 1) % 3]);
+        faces[{e.first, e.second}].push_back(t);
+      }
+    std::vector<int> feature_degree(input.positions.size(), 0);
+    for (const auto& [e, f] : faces) {
+      if (f.size() != 2) continue;
+      const double c = triangle_normal(input, f[0]).dot(triangle_normal(input, f[1]));
+      if (c < std::cos(30.0 * std::numbers::pi / 180.0)) {
+        edges_.push_back(e);
+        ++feature_degree[e.first];
+        ++feature_degree[e.second];
+      }
+    }
+    for (std::size_t v = 0; v < input.positions.size(); ++v)
+      if (feature_degree[v] >= 3) corners_.push_back(input.positions[v]);
+  }
+
+  [[nodiscard]] VertexClass expected(const Vec3& p) const {
+    for (const Vec3& c : corners_)
+      if ((p - c).norm() < 1e-12) return VertexClass::Corner;
+    for (const auto& [a, b] : edges_) {
+      const Vec3 &u = input_.positions[a], &v = input_.positions[b];
+      const double s = std::clamp((p - u).dot(v - u) / (v - u).squaredNorm(), 0.0, 1.0);
+      if ((p - (u + s * (v - u))).norm() < 1e-12) return VertexClass::Sharp;
+    }
+    return VertexClass::Smooth;
+  }
+  [[nodiscard]] std::size_t corner_count() const { return corners_.size(); }
+
+ private:
+  const TriangleMesh& input_;
+  std::vector<std::pair<Index, Index>> edges_;
+  std::vector<Vec3> corners_;
+};
+
+/// Every M_sub vertex gets exactly the class the geometry says.
+void expect_classes_match_geometry(const std::string& shape) {
+  const Subdivided s = subdivide(shape);
+  const Classification c = classify(s.sub);
+  const FeatureTruth truth(s.input);
+  std::size_t mismatches = 0;
+  for (std::size_t v = 0; v < s.sub.positions.size(); ++v) {
+    const VertexClass want = truth.expected(s.sub.positions[v]);
+    if (c.classes[v] != want && ++mismatches <= 5)
+      ADD_FAILURE() << shape << ": vertex " << v << " at " << s.sub.positions[v].transpose()
+                    << " is class " << int(c.classes[v]) << ", expected " << int(want)
+                    << " (lambda " << c.eigenvalues[v][0] << ", " << c.eigenvalues[v][1] << ", "
+                    << c.eigenvalues[v][2] << ")";
+  }
+  EXPECT_EQ(mismatches, 0u) << shape;
+  EXPECT_EQ(c.counts[0], truth.corner_count()) << shape;
+}
+
+TEST(Classification, CubeHasEightCornersTwelveSharpEdgesSmoothFaces) {
+  const Subdivided s = subdivide("cube");
+  const Classification c = classify(s.sub);
+  ASSERT_EQ(c.counts[0], 8u);
+  for (std::size_t v = 0; v < s.sub.positions.size(); ++v) {
+    const Vec3& p = s.sub.positions[v];
+    int on_faces = 0;  // how many of the cube's face planes p lies on
+    for (int k = 0; k < 3; ++k) on_faces += std::abs(std::abs(p[k]) - 0.5) < 1e-12;
+    const VertexClass want = on_faces == 3   ? VertexClass::Corner
+                             : on_faces == 2 ? VertexClass::Sharp
+                                             : VertexClass::Smooth;
+    ASSERT_EQ(c.classes[v], want) << "vertex at " << p.transpose();
+  }
+}
+
+TEST(Classification, CylinderHasTwoSharpCirclesAndNoCorner) {
+  const Subdivided s = subdivide("cylinder");
+  const Classification c = classify(s.sub);
+  EXPECT_EQ(c.counts[0], 0u);
+  std::size_t rim = 0;
+  for (std::size_t v = 0; v < s.sub.positions.size(); ++v) {
+    const Vec3& p = s.sub.positions[v];
+    const bool on_rim = std::abs(std::abs(p.z()) - 0.5) < 1e-12 && p.head<2>().norm() > 0.5 - 1e-3;
+    rim += on_rim;
+    ASSERT_EQ(c.classes[v], on_rim ? VertexClass::Sharp : VertexClass::Smooth)
+        << "vertex at " << p.transpose() << " lambda2 " << c.eigenvalues[v][1];
+  }
+  EXPECT_GT(rim, 128u);
+}
+
+TEST(Classification, SmoothShapesHaveNoFeatures) {
+  for (const std::string shape : {"sphere", "torus"}) {
+    const Subdivided s = subdivide(shape);
+    const Classification c = classify(s.sub);
+    EXPECT_EQ(c.counts[0], 0u) << shape;
+    EXPECT_EQ(c.counts[1], 0u) << shape;
+    EXPECT_EQ(c.counts[2], s.sub.positions.size()) << shape;
+  }
+}
+
+TEST(Classification, PlatesMatchTheirGeometry) {
+  expect_classes_match_geometry("plate1");
+  expect_classes_match_geometry("plate2");
+  expect_classes_match_geometry("plate5");
+}
+
+TEST(Classification, BracketMatchesItsGeometry) { expect_classes_match_geometry("bracket"); }
+
+TEST(Classification, EigenvaluesAreNormalisedAndOrdered) {
+  const Subdivided s = subdivide("bracket");
+  const Classification c = classify(s.sub);
+  for (const auto& ev : c.eigenvalues) {
+    EXPECT_NEAR(ev[0] + ev[1] + ev[2], 1.0, 1e-9);
+    EXPECT_GE(ev[0], ev[1]);
+    EXPECT_GE(ev[1], ev[2]);
+    EXPECT_GE(ev[2], 0.0);
+  }
+}
+
+TEST(Classification, SameResultWithOneOrTwoThreads) {
+  const Subdivided s = subdivide("bracket");
+  Classification one, two;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = classify(s.sub);
+  }
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+    two = classify(s.sub);
+  }
+  EXPECT_EQ(one.classes, two.classes);
+  EXPECT_EQ(one.eigenvalues, two.eigenvalues);
+}
+
+TEST(Classification, SigmaIsALengthNotARingCount) {
+  // Two subdivision densities, same sigma: the cube's classes stay exact on both.
+  for (double fraction : {0.04, 0.01}) {
+    const Subdivided s = subdivide("cube", fraction);
+    const Classification c = classify(s.sub);
+    EXPECT_EQ(c.counts[0], 8u) << fraction;
+    EXPECT_NEAR(c.sigma, 0.01 * std::sqrt(3.0), 1e-12);
+  }
+}
+
+}  // namespace
+}  // namespace bluenoise

@@ -1,0 +1,95 @@
+// SPDX-License-Identifier: MIT
+// The `bluenoise` command line as a user runs it: bytes, determinism and exit codes.
+#include "cli_runner.h"
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+namespace bluenoise::testing {
+namespace {
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fresh_temp_dir("cli");
+    bracket_ = dir_ / "bracket.ply";
+    ASSERT_EQ(run_bluenoise("generate bracket -o " + quoted(bracket_)).exit_code, 0);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string sample(const std::string& extra, const std::string& out_name) {
+    const auto out = dir_ / out_name;
+    const auto r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) +
+                                 " " + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
+    return read_file(out);
+  }
+  std::filesystem::path dir_, bracket_;
+};
+
+TEST_F(Cli, SameSeedGivesIdenticalBytesWhateverTheThreadCount) {
+  const std::string a = sample("--seed 7 --threads 1", "a.ply");
+  const std::string b = sample("--seed 7 --threads 2", "b.ply");
+  const std::string c = sample("--seed 7", "c.ply");
+  const std::string d = sample("--seed 8", "d.ply");
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a, c);
+  EXPECT_NE(a, d);
+}
+
+TEST_F(Cli, SamplesPlyHasTheSpecifiedLayout) {
+  const std::string ply = sample("--ascii", "ascii.ply");
+  EXPECT_EQ(ply.rfind("ply\nformat ascii 1.0\n", 0), 0u);
+  for (const char* line : {"property float x\n", "property float nx\n", "property uchar class\n",
+                           "property float radius\n", "end_header\n"})
+    EXPECT_NE(ply.find(line), std::string::npos) << line;
+}
+
+TEST_F(Cli, ReportJsonCarriesParametersCountsAndTimings) {
+  const auto report = dir_ / "report.json";
+  sample("--exact --report " + quoted(report), "exact.ply");
+  const auto j = nlohmann::json::parse(read_file(report));
+  EXPECT_EQ(j["samples"]["count"], 400);
+  EXPECT_EQ(j["parameters"]["count"], "exact");
+  EXPECT_EQ(j["parameters"]["geodesic"], "fmm");
+  EXPECT_GT(j["subdivided"]["vertices"].get<int>(), j["input"]["vertices"].get<int>());
+  for (const char* stage : {"load", "repair", "subdivide", "classify", "sample", "write"})
+    EXPECT_GE(j["timings_ms"][stage].get<double>(), 0.0) << stage;
+  EXPECT_GT(j["peak_rss_bytes"].get<double>(), 0.0);
+  const auto& classes = j["samples"]["classes"];
+  EXPECT_EQ(classes["corner"].get<int>() + classes["sharp"].get<int>() +
+                classes["smooth"].get<int>(),
+            400);
+}
+
+TEST_F(Cli, ExitCodesFollowSysexits) {
+  const auto out = quoted(dir_ / "x.ply");
+  auto r = run_bluenoise("sample " + quoted(dir_ / "missing.off") + " -n 10 -o " + out);
+  EXPECT_EQ(r.exit_code, 66);
+  EXPECT_NE(r.stderr_text.find("missing.off"), std::string::npos) << r.stderr_text;
+
+  const auto garbage = dir_ / "garbage.off";
+  std::ofstream(garbage) << "OFF\n3 1 0\n0 0 0\n1 zero 0\n";
+  r = run_bluenoise("sample " + quoted(garbage) + " -n 10 -o " + out);
+  EXPECT_EQ(r.exit_code, 65);
+  EXPECT_NE(r.stderr_text.find("garbage.off"), std::string::npos) << r.stderr_text;
+
+  EXPECT_EQ(run_bluenoise("sample " + quoted(bracket_) + " -n 0 -o " + out).exit_code, 64);
+  EXPECT_EQ(run_bluenoise("sample " + quoted(bracket_) + " -n 10 -o " + out + " --geodesic x")
+                .exit_code,
+            64);
+  EXPECT_EQ(run_bluenoise("sample " + quoted(bracket_) + " -n 10 -o " + out + " --bogus")
+                .exit_code,
+            64);
+  EXPECT_EQ(run_bluenoise("frobnicate").exit_code, 64);
+  EXPECT_EQ(run_bluenoise("sample --help").exit_code, 0);
+  r = run_bluenoise("sample " + quoted(bracket_) + " -n 10 -o " +
+                    quoted(dir_ / "no" / "such" / "dir" / "x.ply"));
+  EXPECT_EQ(r.exit_code, 73) << r.stderr_text;
+}
+
+}  // namespace
+}  // namespace bluenoise::testing

@@ -1,0 +1,121 @@
+// SPDX-License-Identifier: MIT
+#include "bluenoise/errors.h"
+#include "bluenoise/mesh.h"
+#include "bluenoise/shapes.h"
+#include "bluenoise/subdivision.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <map>
+#include <utility>
+
+namespace bluenoise {
+namespace {
+
+/// Distance from p to triangle t of mesh (brute force, for small meshes).
+double distance_to_triangle(const TriangleMesh& m, const Triangle& t, const Vec3& p) {
+  const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
+  const Vec3 n = (b - a).cross(c - a).normalized();
+  const Vec3 q = p - n.dot(p - a) * n;  // projection on the plane
+  // Inside test by barycentric signs; else distance to the edges.
+  auto inside = [&](const Vec3& u, const Vec3& v) { return n.dot((v - u).cross(q - u)) >= -1e-12; };
+  if (inside(a, b) && inside(b, c) && inside(c, a)) return (p - q).norm();
+  auto seg = [&](const Vec3& u, const Vec3& v) {
+    const double s = std::clamp((p - u).dot(v - u) / (v - u).squaredNorm(), 0.0, 1.0);
+    return (p - (u + s * (v - u))).norm();
+  };
+  return std::min({seg(a, b), seg(b, c), seg(c, a)});
+}
+
+double distance_to_mesh(const TriangleMesh& m, const Vec3& p) {
+  double best = 1e300;
+  for (const auto& t : m.triangles) best = std::min(best, distance_to_triangle(m, t, p));
+  return best;
+}
+
+/// Every directed edge once, and its reverse once: closed, edge-manifold, consistently oriented.
+bool is_closed_and_oriented(const TriangleMesh& m) {
+  std::map<std::pair<Index, Index>, int> directed;
+  for (const auto& t : m.triangles)
+    for (int i = 0; i < 3; ++i) ++directed[{t[i], t[(i + 1) % 3]}];
+  for (const auto& [e, count] : directed) {
+    if (count != 1) return false;
+    auto it = directed.find({e.second, e.first});
+    if (it == directed.end() || it->second != 1) return false;
+  }
+  return true;
+}
+
+double max_edge(const TriangleMesh& m) {
+  double longest = 0;
+  for (const auto& t : m.triangles)
+    for (int i = 0; i < 3; ++i)
+      longest = std::max(longest, (m.positions[t[i]] - m.positions[t[(i + 1) % 3]]).norm());
+  return longest;
+}
+
+TEST(Subdivision, UniformOneToFourCountsAndMidpoints) {
+  const TriangleMesh cube = make_cube();
+  const auto stats = topology_stats(cube);
+  const SubdividedMesh sub =
+      subdivide_midpoint(cube, {.mode = SubdivisionMode::Uniform, .levels = 1});
+  EXPECT_EQ(sub.mesh.triangles.size(), 4 * cube.triangles.size());
+  EXPECT_EQ(sub.mesh.positions.size(), cube.positions.size() + stats.edges);
+  // The input's vertices come first, unchanged.
+  for (std::size_t v = 0; v < cube.positions.size(); ++v)
+    EXPECT_EQ(sub.mesh.positions[v], cube.positions[v]);
+  EXPECT_NEAR(surface_area(sub.mesh), surface_area(cube), 1e-12);
+  EXPECT_TRUE(is_closed_and_oriented(sub.mesh));
+  EXPECT_EQ(sub.levels, 1);
+}
+
+TEST(Subdivision, UniformLevelsMultiplyFaces) {
+  const TriangleMesh sphere = make_icosphere(1);
+  for (int k = 0; k <= 3; ++k) {
+    const auto sub = subdivide_midpoint(sphere, {.mode = SubdivisionMode::Uniform, .levels = k});
+    EXPECT_EQ(sub.mesh.triangles.size(), sphere.triangles.size() << (2 * k));
+    EXPECT_EQ(topology_stats(sub.mesh).genus, 0);
+  }
+}
+
+TEST(Subdivision, AutoBoundsEveryEdgeAndStaysOnTheSurface) {
+  for (const std::string name : {"cube", "cylinder", "plate2", "bracket"}) {
+    const TriangleMesh input = make_shape(name);
+    const double h = 0.05 * bounding_box(input.positions).diagonal();
+    const SubdividedMesh sub =
+        subdivide_midpoint(input, {.mode = SubdivisionMode::Auto, .max_edge_length = h});
+    EXPECT_LE(max_edge(sub.mesh), h) << name;
+    EXPECT_LE(sub.longest_edge, h) << name;
+    EXPECT_GT(sub.mesh.positions.size(), input.positions.size()) << name;
+    EXPECT_NEAR(surface_area(sub.mesh), surface_area(input), 1e-9 * surface_area(input)) << name;
+    EXPECT_TRUE(is_closed_and_oriented(sub.mesh)) << name;
+    EXPECT_EQ(topology_stats(sub.mesh).genus, topology_stats(input).genus) << name;
+    // Midpoints lie on the input's faces: feature geometry is preserved exactly.
+    for (std::size_t v = input.positions.size(); v < sub.mesh.positions.size(); v += 7)
+      ASSERT_LT(distance_to_mesh(input, sub.mesh.positions[v]), 1e-12) << name << " vertex " << v;
+  }
+}
+
+TEST(Subdivision, AutoIsDeterministic) {
+  const TriangleMesh input = make_shape("bracket");
+  const SubdivisionOptions o{.mode = SubdivisionMode::Auto, .max_edge_length = 0.03};
+  const auto a = subdivide_midpoint(input, o), b = subdivide_midpoint(input, o);
+  EXPECT_EQ(a.mesh.positions, b.mesh.positions);
+  EXPECT_EQ(a.mesh.triangles, b.mesh.triangles);
+}
+
+TEST(Subdivision, RefusesToExceedTheVertexLimit) {
+  const TriangleMesh cube = make_cube();
+  EXPECT_THROW((void)subdivide_midpoint(cube, {.mode = SubdivisionMode::Auto,
+                                               .max_edge_length = 1e-3,
+                                               .max_vertices = 10'000}),
+               Error);
+  EXPECT_THROW(
+      (void)subdivide_midpoint(cube, {.mode = SubdivisionMode::Auto, .max_edge_length = 0.0}),
+      Error);
+}
+
+}  // namespace
+}  // namespace bluenoise
