@@ -19,6 +19,7 @@ set(BLUENOISE_TESTS
   test_pipeline
   test_shared_meshes
   test_cli
+  test_analysis
 )
 foreach(name IN LISTS BLUENOISE_TESTS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)

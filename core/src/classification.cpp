@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <unordered_set>
 
 namespace bluenoise {
 namespace {
@@ -112,6 +113,40 @@ class Neighbourhood {
   tbb::enumerable_thread_specific<Scratch> scratch_;
 };
 
+/// Answers "is there a bend vertex within sigma of p?" conservatively (may say yes when the
+/// nearest bend is up to 2 sqrt(3) sigma away, never no when one is within sigma): a hash set of
+/// the grid cells (size sigma) next to a cell holding a bend vertex.
+class NearBend {
+ public:
+  NearBend(const std::vector<Vec3>& positions, const std::vector<std::uint8_t>& is_bend,
+           double sigma)
+      : inverse_cell_(1.0 / sigma) {
+    for (std::size_t v = 0; v < positions.size(); ++v) {
+      if (!is_bend[v]) continue;
+      const auto c = cell(positions[v]);
+      for (std::int64_t dx = -1; dx <= 1; ++dx)
+        for (std::int64_t dy = -1; dy <= 1; ++dy)
+          for (std::int64_t dz = -1; dz <= 1; ++dz)
+            cells_.insert(key({c[0] + dx, c[1] + dy, c[2] + dz}));
+    }
+  }
+  bool operator()(const Vec3& p) const { return cells_.count(key(cell(p))) != 0; }
+
+ private:
+  using Cell = std::array<std::int64_t, 3>;
+  [[nodiscard]] Cell cell(const Vec3& p) const {
+    return {static_cast<std::int64_t>(std::floor(p.x() * inverse_cell_)),
+            static_cast<std::int64_t>(std::floor(p.y() * inverse_cell_)),
+            static_cast<std::int64_t>(std::floor(p.z() * inverse_cell_))};
+  }
+  static std::uint64_t key(const Cell& c) {
+    auto part = [](std::int64_t x) { return static_cast<std::uint64_t>(x) & 0x1FFFFF; };
+    return part(c[0]) | part(c[1]) << 21 | part(c[2]) << 42;
+  }
+  double inverse_cell_;
+  std::unordered_set<std::uint64_t> cells_;
+};
+
 }  // namespace
 
 Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
@@ -127,22 +162,40 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   const FaceData faces = face_data(mesh);
   Neighbourhood neighbourhood(mesh, adjacency, faces, sigma);
 
-  result.eigenvalues.resize(n);
+  result.eigenvalues.assign(n, {1.0, 0.0, 0.0});
   result.classes.assign(n, VertexClass::Smooth);
   std::vector<std::uint8_t> corner_candidate(n, 0);
   const double ring_sharp = options.ring_fraction * options.sharp_threshold;
   const double ring_corner = options.ring_fraction * options.corner_threshold;
 
+  // One-ring tensors: does v lie on a bend of M_sub at all? A bend vertex has two incident
+  // face normals more than ~1e-6 rad apart (up to sign: tensor voting cannot see a fold).
+  std::vector<std::array<double, 3>> ring_ev(n, {1.0, 0.0, 0.0});
+  std::vector<std::uint8_t> is_bend(n, 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
+    for (std::size_t v = range.begin(); v != range.end(); ++v) {
+      const auto around = adjacency.triangles(static_cast<Index>(v));
+      if (around.empty()) continue;
+      const Vec3& first = faces.normals[around[0]];
+      is_bend[v] = std::any_of(around.begin(), around.end(), [&](Index f) {
+        return faces.normals[f].cross(first).squaredNorm() > 1e-12;
+      });
+      if (!is_bend[v]) continue;
+      Eigen::Matrix3d ring = Eigen::Matrix3d::Zero();
+      for (Index f : around)
+        ring += faces.areas[f] * faces.normals[f] * faces.normals[f].transpose();
+      ring_ev[v] = normalised_eigenvalues(ring);
+    }
+  });
+  // A neighbourhood without a bend vertex is planar: its tensor is exactly rank one,
+  // lambda = (1, 0, 0). Only vertices within sigma of a bend need the full tensor.
+  const NearBend near_bend(mesh.positions, is_bend, sigma);
+
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
     for (std::size_t vi = range.begin(); vi != range.end(); ++vi) {
+      if (!near_bend(mesh.positions[vi])) continue;
       const auto v = static_cast<Index>(vi);
       const Vec3& p = mesh.positions[v];
-      // One-ring tensor: does v lie on a bend of M_sub at all?
-      Eigen::Matrix3d ring = Eigen::Matrix3d::Zero();
-      for (Index f : adjacency.triangles(v))
-        ring += faces.areas[f] * faces.normals[f] * faces.normals[f].transpose();
-      const auto ring_ev = normalised_eigenvalues(ring);
-
       const Scratch& s = neighbourhood.gather(v);
       double area_max = 0.0;
       for (Index f : s.faces) area_max = std::max(area_max, faces.areas[f]);
@@ -156,9 +209,10 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
       }
       const auto ev = normalised_eigenvalues(tensor);
       result.eigenvalues[v] = ev;
-      if (ev[1] >= options.sharp_threshold && ring_ev[1] >= ring_sharp)
+      if (ev[1] >= options.sharp_threshold && ring_ev[v][1] >= ring_sharp)
         result.classes[v] = VertexClass::Sharp;
-      if (ev[2] >= options.corner_threshold && ring_ev[2] >= ring_corner) corner_candidate[v] = 1;
+      if (ev[2] >= options.corner_threshold && ring_ev[v][2] >= ring_corner)
+        corner_candidate[v] = 1;
     }
   });
 

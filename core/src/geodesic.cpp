@@ -25,7 +25,8 @@ double triangle_update(const Vec3& a, const Vec3& b, const Vec3& c, double da, d
   const double sy = -std::sqrt(sy2);
   const double x0 = sx + (cx - sx) * (-sy / (cy - sy));
   if (x0 < 0.0 || x0 > len) return GeodesicSearch::kInfinity;
-  return std::hypot(cx - sx, cy - sy);
+  const double dx = cx - sx, dy = cy - sy;
+  return std::sqrt(dx * dx + dy * dy);
 }
 
 }  // namespace

@@ -3,7 +3,6 @@
 #include "bluenoise/mesh.h"
 
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cstdint>
 #include <numeric>
@@ -40,8 +39,8 @@ class UnionFind {
 /// Undirected edges of a triangle soup: corners (3 * face + local edge, the edge running from
 /// corner `local` to corner `local + 1`) grouped by edge, groups ordered by (min, max) vertex.
 struct EdgeTable {
-  std::vector<std::uint32_t> corners;       // grouped corners
-  std::vector<std::size_t> group_begin;     // group g is corners[group_begin[g], group_begin[g+1])
+  std::vector<std::uint32_t> corners;    // grouped corners
+  std::vector<std::size_t> group_begin;  // group g is corners[group_begin[g], group_begin[g+1])
 };
 
 EdgeTable build_edge_table(const TriangleMesh& mesh) {

@@ -4,8 +4,6 @@
 // never reserves memory from an unchecked header count.
 #include "bluenoise/mesh_io.h"
 
-#include "bluenoise/errors.h"
-
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -13,7 +11,6 @@
 #include <algorithm>
 #include <array>
 #include <bit>
-#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -22,11 +19,14 @@
 #include <limits>
 #include <new>
 #include <optional>
+#include <stdexcept>
 #include <string_view>
 #include <system_error>
 #include <unordered_map>
 #include <utility>
 #include <vector>
+
+#include "bluenoise/errors.h"
 
 namespace bluenoise {
 
@@ -54,13 +54,13 @@ std::string show(std::string_view s, std::size_t max_len = 40) {
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\v' || c == '\f'; }
 bool is_space_or_eol(char c) { return is_space(c) || c == '\n' || c == '\r'; }
 
+char ascii_lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
+
+/// ASCII case-insensitive comparison (independent of the C locale).
 bool iequals(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const auto x = static_cast<unsigned char>(a[i]);
-    const auto y = static_cast<unsigned char>(b[i]);
-    if (std::tolower(x) != std::tolower(y)) return false;
-  }
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (ascii_lower(a[i]) != ascii_lower(b[i])) return false;
   return true;
 }
 
@@ -237,9 +237,7 @@ class MeshBuilder {
     if (!std::isfinite(value)) fail(where, "non-finite coordinate (NaN or infinity)");
   }
 
-  void add_vertex(double x, double y, double z) {
-    out_.mesh.positions.emplace_back(x, y, z);
-  }
+  void add_vertex(double x, double y, double z) { out_.mesh.positions.emplace_back(x, y, z); }
 
   /// Adds a polygon, fan-triangulated. Indices must already be checked.
   void add_polygon(const std::vector<Index>& corners) {
@@ -318,16 +316,17 @@ class OffReader {
     if (found < 2) b_.fail(where, "expected 'vertices faces [edges]' counts");
     const auto nv = static_cast<std::uint64_t>(counts[0]);
     const auto nf = static_cast<std::uint64_t>(counts[1]);
-    // A vertex needs at least 6 bytes ("0 0 0\n"), a face 8 ("3 0 1 2\n").
+    // Every vertex and face takes at least one token and a separator. (Valid ones take 6 and 8
+    // bytes; the looser bound leaves the precise complaint to the line at fault.)
     const std::uint64_t room = lines_.remaining() + 1;
-    if (nv > room || nf > room || 6 * nv + 8 * nf > room)
+    if (nv > room || nf > room || 2 * (nv + nf) > room)
       b_.fail(where, "the header declares " + std::to_string(nv) + " vertices and " +
                          std::to_string(nf) + " faces, more than the remaining " +
                          std::to_string(lines_.remaining()) + " bytes can hold");
     if (nv > kMaxVertices) b_.fail(where, "too many vertices");
     nv_ = static_cast<std::size_t>(nv);
     nf_ = static_cast<std::size_t>(nf);
-    b_.reserve(nv_, nf_);
+    b_.reserve(std::min<std::size_t>(nv_, room / 6), std::min<std::size_t>(nf_, room / 8));
   }
 
   void read_vertices() {
@@ -362,8 +361,8 @@ class OffReader {
         const std::string_view tok = take_token(line);
         std::int64_t index = 0;
         if (tok.empty())
-          b_.fail(where, "expected " + std::to_string(n) + " vertex indices, found " +
-                             std::to_string(k));
+          b_.fail(where,
+                  "expected " + std::to_string(n) + " vertex indices, found " + std::to_string(k));
         if (parse_int(tok, index) != Parsed::Ok)
           b_.fail(where, "expected a vertex index, found " + show(tok));
         if (index < 0 || static_cast<std::uint64_t>(index) >= nv_)
@@ -417,8 +416,8 @@ class ObjReader {
     for (const auto& [line_number, index] : forward_)
       if (index >= b_.vertex_count())
         b_.fail(at_line(line_number), "vertex index " + std::to_string(index + 1) +
-                                          " out of range [1, " +
-                                          std::to_string(b_.vertex_count()) + "]");
+                                          " out of range [1, " + std::to_string(b_.vertex_count()) +
+                                          "]");
     return b_.take();
   }
 
@@ -440,7 +439,8 @@ class ObjReader {
         i = index - 1;
         if (i >= nv) {
           if (static_cast<std::uint64_t>(i) >= kMaxVertices)
-            b_.fail(at_line(line_number), "vertex index " + std::to_string(index) + " out of range");
+            b_.fail(at_line(line_number),
+                    "vertex index " + std::to_string(index) + " out of range");
           forward_.emplace_back(line_number, static_cast<std::size_t>(i));
         }
       } else if (index < 0) {
@@ -454,8 +454,8 @@ class ObjReader {
       corners.push_back(static_cast<Index>(i));
     }
     if (corners.size() < 3)
-      b_.fail(at_line(line_number), "a face needs at least 3 vertices, found " +
-                                        std::to_string(corners.size()));
+      b_.fail(at_line(line_number),
+              "a face needs at least 3 vertices, found " + std::to_string(corners.size()));
     b_.add_polygon(corners);
   }
 
@@ -529,7 +529,8 @@ T load_bytes(const unsigned char* p, bool swap) {
 class PlyBinarySource {
  public:
   PlyBinarySource(std::string_view data, bool big_endian)
-      : p_(reinterpret_cast<const unsigned char*>(data.data())), end_(p_ + data.size()),
+      : p_(reinterpret_cast<const unsigned char*>(data.data())),
+        end_(p_ + data.size()),
         swap_(big_endian != (std::endian::native == std::endian::big)) {}
 
   /// False when the data ends first.
@@ -703,11 +704,8 @@ class PlyReader {
     for (const PlyElement& e : elements_) {
       // Smallest possible size of one item: guards against absurd counts before any allocation.
       std::uint64_t min_bytes = 0;
-      for (const PlyProperty& p : e.properties) {
+      for (const PlyProperty& p : e.properties)
         min_bytes += Source::kBinary ? ply_size(p.is_list ? p.count_type : p.type) : 2;
-        if (p.is_list && e.name == "face" && is_face_list(p))  // a face has >= 3 indices
-          min_bytes += 3 * (Source::kBinary ? ply_size(p.type) : 2);
-      }
       if (min_bytes > 0 && (e.count > room || e.count * min_bytes > room))
         b_.fail("header " + at_line(e.line),
                 "element '" + e.name + "' declares " + std::to_string(e.count) +
@@ -734,14 +732,10 @@ class PlyReader {
     }
   }
 
-  static bool is_face_list(const PlyProperty& p) {
-    return p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index");
-  }
-
   [[noreturn]] void truncated(const PlyElement& e, std::uint64_t item) const {
-    b_.fail("element '" + e.name + "' item " + std::to_string(item),
-            "unexpected end of data (file truncated?): " + std::to_string(e.count) +
-                " items declared");
+    b_.fail(
+        "element '" + e.name + "' item " + std::to_string(item),
+        "unexpected end of data (file truncated?); the header declares " + std::to_string(e.count));
   }
 
   template <typename Source>
@@ -805,7 +799,8 @@ class PlyReader {
       const PlyProperty& p = e.properties[k];
       const int axis = p.name == "x" ? 0 : p.name == "y" ? 1 : p.name == "z" ? 2 : -1;
       if (axis < 0) continue;
-      if (p.is_list) b_.fail("header " + at_line(e.line), "vertex property '" + p.name + "' is a list");
+      if (p.is_list)
+        b_.fail("header " + at_line(e.line), "vertex property '" + p.name + "' is a list");
       slot[axis] = static_cast<int>(k);
     }
     if (e.count > 0 && (slot[0] < 0 || slot[1] < 0 || slot[2] < 0))
@@ -844,7 +839,14 @@ class PlyReader {
     }
     if (e.count > 0 && slot < 0)
       b_.fail("header " + at_line(e.line), "the face element has no vertex_indices list");
-    b_.reserve(b_.vertex_count(), static_cast<std::size_t>(e.count));
+    // A valid face holds at least three indices: cap the reservation accordingly.
+    std::uint64_t face_bytes = 0;
+    for (const PlyProperty& p : e.properties)
+      face_bytes += Source::kBinary ? ply_size(p.is_list ? p.count_type : p.type) : 2;
+    if (slot >= 0) face_bytes += 3 * (Source::kBinary ? ply_size(e.properties[slot].type) : 2);
+    b_.reserve(b_.vertex_count(),
+               static_cast<std::size_t>(std::min<std::uint64_t>(
+                   e.count, source.remaining() / std::max<std::uint64_t>(face_bytes, 1))));
     std::vector<Index> corners;
     for (std::uint64_t i = 0; i < e.count; ++i) {
       for (std::size_t k = 0; k < e.properties.size(); ++k) {
@@ -930,8 +932,9 @@ class PositionWelder {
 
 bool is_binary_stl_size(std::string_view bytes) {
   if (bytes.size() < 84) return false;
-  const auto n = load_bytes<std::uint32_t>(reinterpret_cast<const unsigned char*>(bytes.data()) + 80,
-                                           std::endian::native == std::endian::big);
+  const auto n =
+      load_bytes<std::uint32_t>(reinterpret_cast<const unsigned char*>(bytes.data()) + 80,
+                                std::endian::native == std::endian::big);
   return 84 + 50 * static_cast<std::uint64_t>(n) == bytes.size();
 }
 
@@ -986,8 +989,9 @@ class StlReader {
 
   void expect(TokenScanner& ts, std::string_view word) {
     std::string_view tok;
-    if (!ts.next(tok)) b_.fail(at_line(ts.line_number()), "unexpected end of file, expected '" +
-                                                            std::string(word) + "'");
+    if (!ts.next(tok))
+      b_.fail(at_line(ts.line_number()),
+              "unexpected end of file, expected '" + std::string(word) + "'");
     if (!iequals(tok, word))
       b_.fail(at_line(ts.line_number()),
               "expected '" + std::string(word) + "', found " + show(tok));
@@ -1034,7 +1038,8 @@ class StlReader {
       }
       expect(ts, "endfacet");
       if (corners.size() < 3)
-        b_.fail(where, "a facet needs at least 3 vertices, found " + std::to_string(corners.size()));
+        b_.fail(where,
+                "a facet needs at least 3 vertices, found " + std::to_string(corners.size()));
       b_.add_polygon(corners);
       ++facet;
     }
@@ -1049,7 +1054,7 @@ class StlReader {
 
 std::string lower_extension(const std::string& name) {
   std::string ext = std::filesystem::path(name).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (char& c : ext) c = ascii_lower(c);
   return ext;
 }
 
@@ -1110,6 +1115,8 @@ LoadedMesh parse_guarded(const std::string& bytes, const std::string& name) {
     fail(name, "", "out of memory while reading (corrupt counts or file too large)");
   } catch (const std::exception& e) {
     fail(name, "", std::string("cannot be parsed: ") + e.what());
+  } catch (...) {
+    fail(name, "", "cannot be parsed");
   }
 }
 
@@ -1164,6 +1171,8 @@ std::string read_whole_file(const std::filesystem::path& path) {
     bytes.resize(used);
   } catch (const std::bad_alloc&) {
     throw Error(ErrorCode::InvalidInput, "'" + name + "': file too large to read into memory");
+  } catch (const std::length_error&) {
+    throw Error(ErrorCode::InvalidInput, "'" + name + "': file too large to read into memory");
   }
   return bytes;
 }
@@ -1178,8 +1187,7 @@ void write_whole_file(const std::filesystem::path& path, std::string_view bytes)
   FileDescriptor fd(::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
   if (fd.get() < 0) {
     const int e = errno;
-    throw Error((e == ENOSPC || e == EDQUOT) ? ErrorCode::Temporary
-                                             : ErrorCode::CannotCreateOutput,
+    throw Error((e == ENOSPC || e == EDQUOT) ? ErrorCode::Temporary : ErrorCode::CannotCreateOutput,
                 "cannot create '" + name + "': " + errno_text(e));
   }
   // Only a regular file we truncated is removed on failure (never a device such as /dev/full).
@@ -1221,7 +1229,8 @@ void append_int32_le(std::string& out, std::uint32_t v) {
 /// %.9g: enough digits to round-trip a float.
 void append_float_text(std::string& out, float v) {
   std::array<char, 32> buf{};
-  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::general, 9);
+  const auto r =
+      std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::general, 9);
   out.append(buf.data(), r.ptr);
 }
 
@@ -1255,8 +1264,8 @@ std::string ply_header(PlyEncoding encoding, std::size_t vertices, bool with_att
 
 void append_ply_vertex(std::string& out, PlyEncoding encoding, const Vec3& p,
                        const SampleSet* samples, std::size_t i) {
-  std::array<float, 7> v{static_cast<float>(p.x()), static_cast<float>(p.y()),
-                         static_cast<float>(p.z()), 0, 0, 0, 0};
+  std::array<float, 7> v{
+      static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), 0, 0, 0, 0};
   std::size_t count = 3;
   std::uint8_t cls = 0;
   if (samples != nullptr) {
@@ -1291,15 +1300,15 @@ std::string mesh_ply_bytes(const TriangleMesh& mesh, const SampleSet* samples,
                            PlyEncoding encoding) {
   if (mesh.positions.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
     throw Error(ErrorCode::CannotCreateOutput, "too many vertices for PLY int indices");
-  std::string out = ply_header(encoding, mesh.positions.size(), samples != nullptr,
-                               mesh.triangles.size());
+  std::string out =
+      ply_header(encoding, mesh.positions.size(), samples != nullptr, mesh.triangles.size());
   out.reserve(out.size() + mesh.positions.size() * 40 + mesh.triangles.size() * 24);
   for (std::size_t i = 0; i < mesh.positions.size(); ++i)
     append_ply_vertex(out, encoding, mesh.positions[i], samples, i);
   for (const Triangle& t : mesh.triangles) {
     if (encoding == PlyEncoding::Ascii) {
-      out += "3 " + std::to_string(t[0]) + ' ' + std::to_string(t[1]) + ' ' +
-             std::to_string(t[2]) + '\n';
+      out += "3 " + std::to_string(t[0]) + ' ' + std::to_string(t[1]) + ' ' + std::to_string(t[2]) +
+             '\n';
     } else {
       out += static_cast<char>(3);
       for (Index v : t) append_int32_le(out, v);
@@ -1382,9 +1391,9 @@ void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh,
   } else if (ext == ".off") {
     write_whole_file(path, mesh_off_bytes(mesh));
   } else {
-    throw Error(ErrorCode::CannotCreateOutput,
-                "cannot write '" + path.string() + "': unsupported mesh extension '" + ext +
-                    "' (use .ply, .obj or .off)");
+    throw Error(ErrorCode::CannotCreateOutput, "cannot write '" + path.string() +
+                                                   "': unsupported mesh extension '" + ext +
+                                                   "' (use .ply, .obj or .off)");
   }
 }
 

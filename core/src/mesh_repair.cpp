@@ -4,10 +4,7 @@
 // Every step runs in a fixed order over indices, so the output is deterministic.
 #include "bluenoise/mesh_repair.h"
 
-#include "bluenoise/errors.h"
-
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -16,6 +13,8 @@
 #include <tuple>
 #include <unordered_map>
 #include <vector>
+
+#include "bluenoise/errors.h"
 
 namespace bluenoise {
 
@@ -77,7 +76,8 @@ EdgeGroups group_edges(const std::vector<Triangle>& tris, std::size_t vertex_cou
     const auto last = bucket.begin() + static_cast<std::ptrdiff_t>(start[v + 1]);
     std::sort(first, last);
     for (auto it = first; it != last; ++it) {
-      if (it == first || (*it >> 32) != (*(it - 1) >> 32)) groups.begin.push_back(groups.corners.size());
+      if (it == first || (*it >> 32) != (*(it - 1) >> 32))
+        groups.begin.push_back(groups.corners.size());
       groups.corners.push_back(static_cast<std::uint32_t>(*it & 0xffffffffu));
     }
   }
@@ -237,7 +237,9 @@ class Repairer {
     struct Entry {
       std::uint64_t rest;  // middle << 32 | largest
       std::uint32_t face;
-      bool operator<(const Entry& o) const { return std::tie(rest, face) < std::tie(o.rest, o.face); }
+      bool operator<(const Entry& o) const {
+        return std::tie(rest, face) < std::tie(o.rest, o.face);
+      }
     };
     const std::size_t nv = in_.positions.size();
     std::vector<std::size_t> start(nv + 1, 0);
@@ -363,8 +365,8 @@ class Repairer {
           }
         }
       }
-      const auto flips = static_cast<std::size_t>(
-          std::count_if(component.begin(), component.end(), [&](std::uint32_t f) { return flip[f]; }));
+      const auto flips = static_cast<std::size_t>(std::count_if(
+          component.begin(), component.end(), [&](std::uint32_t f) { return flip[f]; }));
       if (2 * flips > component.size())
         for (std::uint32_t f : component) flip[f] = !flip[f];
       if (closed && orientable && signed_volume(component, flip) < 0.0)
@@ -383,7 +385,8 @@ class Repairer {
       }
   }
 
-  double signed_volume(const std::vector<std::uint32_t>& faces, const std::vector<bool>& flip) const {
+  double signed_volume(const std::vector<std::uint32_t>& faces,
+                       const std::vector<bool>& flip) const {
     const auto& p = in_.positions;
     const Vec3 origin = p[tris_[faces.front()][0]];
     double volume = 0.0;
@@ -479,7 +482,7 @@ class Repairer {
   std::vector<Index> rep_;
   std::vector<Triangle> tris_;
   std::vector<std::uint32_t> twin_;  // opposite corner across each corner's edge, or kNoCorner
-  std::vector<Index> copies_;  // original vertex of each split copy
+  std::vector<Index> copies_;        // original vertex of each split copy
 };
 
 }  // namespace

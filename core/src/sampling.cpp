@@ -57,19 +57,25 @@ struct Pass {
   std::size_t trials = 0;
 };
 
+/// A vertex is available until it is a sample or in conflict with one. Accepting s grows one
+/// region to the largest radius anywhere and marks every u with d(s, u) < max(R(s), R(u)) as
+/// covered, so an available vertex is always accepted: this is the paper's trial (reject when a
+/// sample lies within R(v), skip when v lies within R(s)) with the test moved to acceptance
+/// time, so no dart is wasted. Distances are measured from the earlier sample.
 Pass throw_darts(GeodesicSearch& search, const std::vector<Index>& order,
                  const std::vector<double>& radii, double scale, std::vector<std::uint8_t>& taken) {
   Pass pass;
   std::vector<std::uint8_t> covered(radii.size(), 0);
   std::fill(taken.begin(), taken.end(), 0);
+  const double reach = scale * *std::max_element(radii.begin(), radii.end());
   for (Index v : order) {
     if (covered[v]) continue;
     ++pass.trials;
-    // Reject as soon as an accepted sample lies within R(v); a failed dart removes only v.
-    if (!search.grow(v, scale * radii[v], taken.data())) continue;
     taken[v] = 1;
     pass.samples.push_back(v);
-    for (const auto& visit : search.visited()) covered[visit.vertex] = 1;
+    search.grow(v, reach);
+    for (const auto& [u, d] : search.visited())
+      if (d < scale * std::max(radii[v], radii[u])) covered[u] = 1;
   }
   return pass;
 }

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <queue>
 #include <string>
 #include <utility>
 
@@ -30,15 +29,27 @@ class EdgeSplitter {
     corners_.reserve(mesh.triangles.size() * 3);
     for (const Triangle& t : mesh.triangles) corners_.insert(corners_.end(), t.begin(), t.end());
     twins_.assign(corners_.size(), kNoTwin);
-    std::map<std::pair<Index, Index>, std::int64_t> open;  // directed edge -> half-edge
+    // Pair half-edges a->b and b->a by sorting (min, max, half-edge).
+    struct Key {
+      Index lo, hi;
+      std::uint32_t h;
+      bool operator<(const Key& o) const {
+        return lo != o.lo ? lo < o.lo : hi != o.hi ? hi < o.hi : h < o.h;
+      }
+    };
+    std::vector<Key> keys(corners_.size());
     for (std::size_t h = 0; h < corners_.size(); ++h) {
       const Index a = from(h), b = to(h);
-      if (auto it = open.find({b, a}); it != open.end()) {
-        twins_[h] = it->second;
-        twins_[static_cast<std::size_t>(it->second)] = static_cast<std::int64_t>(h);
-        open.erase(it);
-      } else {
-        open.emplace(std::pair{a, b}, static_cast<std::int64_t>(h));
+      keys[h] = {std::min(a, b), std::max(a, b), static_cast<std::uint32_t>(h)};
+    }
+    std::sort(keys.begin(), keys.end());
+    for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
+      const Key &k = keys[i], &l = keys[i + 1];
+      // Exactly two half-edges in opposite directions (repair_mesh guarantees manifold edges).
+      if (k.lo == l.lo && k.hi == l.hi && from(k.h) != from(l.h) &&
+          (i + 2 == keys.size() || keys[i + 2].lo != k.lo || keys[i + 2].hi != k.hi)) {
+        link(k.h, l.h);
+        ++i;
       }
     }
   }
@@ -114,22 +125,38 @@ class EdgeSplitter {
   std::size_t max_vertices_;
 };
 
-/// Longest-edge-first bisection until every edge is at most h.
+/// Longest-edge-first bisection until every edge is at most h. Edges wait in buckets of
+/// quarter octaves of length (2^(b/4) h), so "longest first" holds to within a factor 1.19
+/// at O(1) per edge; within a bucket, last in first out.
 TriangleMesh subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t max_vertices) {
   EdgeSplitter splitter(mesh, max_vertices);
-  using Entry = std::pair<double, std::size_t>;  // (length, half-edge); ties: larger index first
-  std::priority_queue<Entry> queue;
+  struct Entry {
+    double length;
+    std::size_t half_edge;
+  };
+  std::vector<std::vector<Entry>> buckets;
+  std::size_t top = 0;  // no bucket above this one holds entries
   auto push = [&](std::size_t e) {
     const double len = splitter.length(e);
-    if (len > h) queue.emplace(len, e);
+    if (!(len > h)) return;
+    const auto b = static_cast<std::size_t>(4.0 * std::log2(len / h));
+    if (b >= buckets.size()) buckets.resize(b + 1);
+    buckets[b].push_back({len, e});
+    top = std::max(top, b);
   };
   for (std::size_t e = 0; e < splitter.half_edges(); ++e) push(e);
-  while (!queue.empty()) {
-    const auto [len, e] = queue.top();
-    queue.pop();
+  while (!buckets.empty()) {
+    auto& bucket = buckets[top];
+    if (bucket.empty()) {
+      if (top == 0) break;
+      --top;
+      continue;
+    }
+    const Entry entry = bucket.back();
+    bucket.pop_back();
     // Stale entry: the half-edge now holds another (shorter) edge; its edge was re-queued.
-    if (splitter.length(e) != len) continue;
-    splitter.split(e, push);
+    if (splitter.length(entry.half_edge) != entry.length) continue;
+    splitter.split(entry.half_edge, push);
   }
   return splitter.take_mesh();
 }

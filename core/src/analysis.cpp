@@ -1,0 +1,756 @@
+// SPDX-License-Identifier: MIT
+#include "bluenoise/analysis.h"
+
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/enumerable_thread_specific.h>
+#include <oneapi/tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <tuple>
+#include <unordered_map>
+#include <utility>
+
+#include "bluenoise/errors.h"
+#include "bluenoise/mesh_topology.h"
+#include "bluenoise/subdivision.h"
+
+namespace bluenoise {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+/// A point is "on" a feature edge or "at" a corner within this fraction of the diagonal.
+constexpr double kOnFeatureFraction = 1e-6;
+/// Pairs are searched up to this multiple of the larger radius (QualityReport::radius_ratio_min).
+constexpr double kRadiusSearch = 1.5;
+/// First nearest-neighbour search radius, in spacings; multiplied by 4 while nothing is found.
+constexpr double kFirstSearch = 3.0;
+
+// ---- PLY points ------------------------------------------------------------------------------
+
+enum class PlyScalar { Int8, Uint8, Int16, Uint16, Int32, Uint32, Float32, Float64 };
+
+std::optional<PlyScalar> ply_scalar(std::string_view s) {
+  if (s == "char" || s == "int8") return PlyScalar::Int8;
+  if (s == "uchar" || s == "uint8") return PlyScalar::Uint8;
+  if (s == "short" || s == "int16") return PlyScalar::Int16;
+  if (s == "ushort" || s == "uint16") return PlyScalar::Uint16;
+  if (s == "int" || s == "int32") return PlyScalar::Int32;
+  if (s == "uint" || s == "uint32") return PlyScalar::Uint32;
+  if (s == "float" || s == "float32") return PlyScalar::Float32;
+  if (s == "double" || s == "float64") return PlyScalar::Float64;
+  return std::nullopt;
+}
+
+std::size_t scalar_bytes(PlyScalar t) {
+  switch (t) {
+    case PlyScalar::Int8:
+    case PlyScalar::Uint8:
+      return 1;
+    case PlyScalar::Int16:
+    case PlyScalar::Uint16:
+      return 2;
+    case PlyScalar::Int32:
+    case PlyScalar::Uint32:
+    case PlyScalar::Float32:
+      return 4;
+    case PlyScalar::Float64:
+      return 8;
+  }
+  return 1;
+}
+
+struct PlyProperty {
+  std::string name;
+  PlyScalar type = PlyScalar::Float32;  // item type for lists
+  bool is_list = false;
+  PlyScalar count_type = PlyScalar::Uint8;
+};
+
+struct PlyElement {
+  std::string name;
+  std::size_t count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+enum class PlyFormat { Ascii, BinaryLittle, BinaryBig };
+
+/// Reads scalars one at a time from the body of a PLY file, in either encoding.
+class PlyBody {
+ public:
+  PlyBody(std::string_view data, PlyFormat format, const std::string& name)
+      : data_(data), format_(format), name_(name) {}
+
+  double read(PlyScalar t) {
+    if (format_ == PlyFormat::Ascii) return read_ascii();
+    const std::size_t n = scalar_bytes(t);
+    if (data_.size() - pos_ < n) fail("the data ends early");
+    unsigned char b[8];
+    std::memcpy(b, data_.data() + pos_, n);
+    pos_ += n;
+    if ((format_ == PlyFormat::BinaryBig) == (std::endian::native == std::endian::little))
+      std::reverse(b, b + n);
+    switch (t) {
+      case PlyScalar::Int8:
+        return static_cast<double>(static_cast<std::int8_t>(b[0]));
+      case PlyScalar::Uint8:
+        return static_cast<double>(b[0]);
+      case PlyScalar::Int16:
+        return static_cast<double>(load<std::int16_t>(b));
+      case PlyScalar::Uint16:
+        return static_cast<double>(load<std::uint16_t>(b));
+      case PlyScalar::Int32:
+        return static_cast<double>(load<std::int32_t>(b));
+      case PlyScalar::Uint32:
+        return static_cast<double>(load<std::uint32_t>(b));
+      case PlyScalar::Float32:
+        return static_cast<double>(load<float>(b));
+      case PlyScalar::Float64:
+        return load<double>(b);
+    }
+    return 0.0;
+  }
+
+  [[noreturn]] void fail(const std::string& why) const {
+    throw Error(ErrorCode::InvalidInput, name_ + ": invalid PLY point set: " + why);
+  }
+
+ private:
+  template <class T>
+  static T load(const unsigned char* b) {
+    T v;
+    std::memcpy(&v, b, sizeof(T));
+    return v;
+  }
+
+  double read_ascii() {
+    while (pos_ < data_.size() && std::isspace(static_cast<unsigned char>(data_[pos_]))) ++pos_;
+    std::size_t end = pos_;
+    while (end < data_.size() && !std::isspace(static_cast<unsigned char>(data_[end]))) ++end;
+    if (end == pos_) fail("the data ends early");
+    double v = 0.0;
+    const char* first = data_.data() + pos_;
+    const char* last = data_.data() + end;
+    if (*first == '+') ++first;
+    const auto [ptr, ec] = std::from_chars(first, last, v);
+    if (ec != std::errc() || ptr != last)
+      fail("'" + std::string(data_.substr(pos_, end - pos_)) + "' is not a number");
+    pos_ = end;
+    return v;
+  }
+
+  std::string_view data_;
+  PlyFormat format_;
+  const std::string& name_;
+  std::size_t pos_ = 0;
+};
+
+std::string read_file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::InputMissing, path.string() + ": cannot open the point set");
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  if (in.bad()) throw Error(ErrorCode::Io, path.string() + ": read error");
+  return std::move(bytes).str();
+}
+
+PointCloud parse_point_cloud(const std::string& bytes, const std::string& name) {
+  const std::string_view text(bytes);
+  std::size_t pos = 0;
+  auto next_line = [&](std::string_view& line) {
+    if (pos >= text.size()) return false;
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos) end = text.size();
+    line = text.substr(pos, end - pos);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    pos = std::min(end + 1, text.size());
+    return true;
+  };
+  auto invalid = [&](const std::string& why) -> Error {
+    return Error(ErrorCode::InvalidInput, name + ": invalid PLY point set: " + why);
+  };
+  std::string_view line;
+  if (!next_line(line) || line != "ply") throw invalid("no 'ply' magic on the first line");
+  std::optional<PlyFormat> format;
+  std::vector<PlyElement> elements;
+  bool ended = false;
+  while (!ended && next_line(line)) {
+    std::istringstream words{std::string(line)};
+    std::string keyword;
+    words >> keyword;
+    if (keyword == "format") {
+      std::string f;
+      words >> f;
+      if (f == "ascii")
+        format = PlyFormat::Ascii;
+      else if (f == "binary_little_endian")
+        format = PlyFormat::BinaryLittle;
+      else if (f == "binary_big_endian")
+        format = PlyFormat::BinaryBig;
+      else
+        throw invalid("unknown format '" + f + "'");
+    } else if (keyword == "element") {
+      PlyElement e;
+      long long count = -1;
+      words >> e.name >> count;
+      if (!words || count < 0) throw invalid("bad element line '" + std::string(line) + "'");
+      e.count = static_cast<std::size_t>(count);
+      elements.push_back(std::move(e));
+    } else if (keyword == "property") {
+      if (elements.empty()) throw invalid("property before any element");
+      PlyProperty p;
+      std::string type;
+      words >> type;
+      if (type == "list") {
+        std::string count_type, item_type;
+        words >> count_type >> item_type >> p.name;
+        const auto ct = ply_scalar(count_type);
+        const auto it = ply_scalar(item_type);
+        if (!ct || !it || *ct == PlyScalar::Float32 || *ct == PlyScalar::Float64)
+          throw invalid("bad list property '" + std::string(line) + "'");
+        p.is_list = true;
+        p.count_type = *ct;
+        p.type = *it;
+      } else {
+        const auto t = ply_scalar(type);
+        words >> p.name;
+        if (!t || p.name.empty()) throw invalid("bad property '" + std::string(line) + "'");
+        p.type = *t;
+      }
+      elements.back().properties.push_back(std::move(p));
+    } else if (keyword == "end_header") {
+      ended = true;
+    } else if (keyword != "comment" && keyword != "obj_info" && !keyword.empty()) {
+      throw invalid("unknown header line '" + std::string(line) + "'");
+    }
+  }
+  if (!ended) throw invalid("no end_header");
+  if (!format) throw invalid("no format line");
+
+  PlyBody body(text.substr(pos), *format, name);
+  const std::size_t body_bytes = text.size() - pos;
+  for (const PlyElement& e : elements) {
+    std::size_t min_bytes = 0;  // per element: guards the reserve below against absurd counts
+    for (const PlyProperty& p : e.properties)
+      min_bytes +=
+          *format == PlyFormat::Ascii ? 2 : scalar_bytes(p.is_list ? p.count_type : p.type);
+    if (min_bytes > 0 && e.count > body_bytes / min_bytes)
+      body.fail("element '" + e.name + "' has more entries than the file can hold");
+    if (e.name != "vertex") {
+      for (std::size_t i = 0; i < e.count; ++i)
+        for (const PlyProperty& p : e.properties) {
+          const double n = p.is_list ? body.read(p.count_type) : 1.0;
+          if (!(n >= 0.0)) body.fail("negative list length");
+          for (std::size_t k = 0; k < static_cast<std::size_t>(n); ++k) body.read(p.type);
+        }
+      continue;
+    }
+    int ix = -1, iy = -1, iz = -1, iclass = -1, iradius = -1;
+    for (std::size_t k = 0; k < e.properties.size(); ++k) {
+      const auto& p = e.properties[k];
+      if (p.is_list) continue;
+      const int kk = static_cast<int>(k);
+      if (p.name == "x") ix = kk;
+      if (p.name == "y") iy = kk;
+      if (p.name == "z") iz = kk;
+      if (p.name == "class") iclass = kk;
+      if (p.name == "radius") iradius = kk;
+    }
+    if (ix < 0 || iy < 0 || iz < 0) body.fail("the vertex element has no x, y, z");
+    PointCloud cloud;
+    cloud.positions.reserve(e.count);
+    if (iclass >= 0) cloud.classes.emplace().reserve(e.count);
+    if (iradius >= 0) cloud.radii.emplace().reserve(e.count);
+    std::vector<double> values(e.properties.size(), 0.0);
+    for (std::size_t i = 0; i < e.count; ++i) {
+      for (std::size_t k = 0; k < e.properties.size(); ++k) {
+        const PlyProperty& p = e.properties[k];
+        if (!p.is_list) {
+          values[k] = body.read(p.type);
+          continue;
+        }
+        const double n = body.read(p.count_type);
+        if (!(n >= 0.0)) body.fail("negative list length");
+        for (std::size_t j = 0; j < static_cast<std::size_t>(n); ++j) body.read(p.type);
+      }
+      const Vec3 x(values[ix], values[iy], values[iz]);
+      if (!x.allFinite()) body.fail("vertex " + std::to_string(i) + " is not finite");
+      cloud.positions.push_back(x);
+      if (iclass >= 0) {
+        const double c = values[iclass];
+        if (c != 0.0 && c != 1.0 && c != 2.0)
+          body.fail("vertex " + std::to_string(i) + " has class " + std::to_string(c) +
+                    " (0 corner, 1 sharp, 2 smooth)");
+        cloud.classes->push_back(static_cast<VertexClass>(static_cast<int>(c)));
+      }
+      if (iradius >= 0) cloud.radii->push_back(values[iradius]);
+    }
+    return cloud;
+  }
+  throw invalid("no vertex element");
+}
+
+// ---- Uniform hash grid -----------------------------------------------------------------------
+
+/// Points bucketed in cubic cells of one size; cells are found through a hash map of packed
+/// integer coordinates, so memory is proportional to the number of non-empty cells.
+class PointGrid {
+ public:
+  PointGrid(const std::vector<Vec3>& points, double cell) : points_(points) {
+    const BoundingBox box = bounding_box(points);
+    origin_ = box.min;
+    const double extent = (box.max - box.min).maxCoeff();
+    // Keep every coordinate below 2^20 cells so three fit in a 64-bit key.
+    cell_ = std::max({cell, extent / double(1 << 20), 1e-300});
+    for (int a = 0; a < 3; ++a)
+      dims_[a] = static_cast<long>(std::floor((box.max[a] - box.min[a]) / cell_)) + 1;
+    std::vector<std::pair<std::uint64_t, Index>> keyed(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i)
+      keyed[i] = {key(coords(points[i])), static_cast<Index>(i)};
+    std::sort(keyed.begin(), keyed.end());
+    order_.resize(keyed.size());
+    cells_.reserve(keyed.size());
+    for (std::size_t i = 0; i < keyed.size(); ++i) {
+      order_[i] = keyed[i].second;
+      if (i == 0 || keyed[i].first != keyed[i - 1].first)
+        cells_.emplace(keyed[i].first, std::pair<Index, Index>{Index(i), Index(i)});
+      cells_[keyed[i].first].second = static_cast<Index>(i + 1);
+    }
+  }
+
+  /// Nearest point to q other than `exclude` (pass an out-of-range index to exclude nothing).
+  /// Returns (index, distance); distance is infinity when there is no other point.
+  [[nodiscard]] std::pair<Index, double> nearest(const Vec3& q, Index exclude) const {
+    const auto c = coords(q);
+    Index best = exclude;
+    double best_d2 = kInf;
+    const long max_ring = std::max({dims_[0], dims_[1], dims_[2]}) + 1;
+    for (long r = 0; r <= max_ring; ++r) {
+      for (long i = c[0] - r; i <= c[0] + r; ++i)
+        for (long j = c[1] - r; j <= c[1] + r; ++j) {
+          const bool side = i == c[0] - r || i == c[0] + r || j == c[1] - r || j == c[1] + r;
+          for (long k = c[2] - r; k <= c[2] + r; k += (side || r == 0) ? 1 : 2 * r)
+            scan_cell({i, j, k}, [&](Index p) {
+              if (p == exclude) return;
+              const double d2 = (points_[p] - q).squaredNorm();
+              if (d2 < best_d2) {
+                best_d2 = d2;
+                best = p;
+              }
+            });
+        }
+      // Points in rings > r are at least r cells away from any point of q's cell.
+      const double reach = static_cast<double>(r) * cell_;
+      if (best_d2 <= reach * reach) break;
+    }
+    return {best, std::sqrt(best_d2)};
+  }
+
+  /// Calls f(index) for every point in the cells overlapping the box [lo, hi].
+  template <class F>
+  void for_each_in_box(const Vec3& lo, const Vec3& hi, F&& f) const {
+    const auto a = coords(lo), b = coords(hi);
+    for (long i = a[0]; i <= b[0]; ++i)
+      for (long j = a[1]; j <= b[1]; ++j)
+        for (long k = a[2]; k <= b[2]; ++k) scan_cell({i, j, k}, f);
+  }
+
+ private:
+  [[nodiscard]] std::array<long, 3> coords(const Vec3& p) const {
+    std::array<long, 3> c{};
+    for (int a = 0; a < 3; ++a) {
+      const double x = std::floor((p[a] - origin_[a]) / cell_);
+      c[a] = static_cast<long>(std::clamp(x, -1.0, double(dims_[a])));
+    }
+    return c;
+  }
+  [[nodiscard]] static std::uint64_t key(const std::array<long, 3>& c) {
+    // Offset by 1 so the clamped -1 is representable; 21 bits per axis.
+    return (std::uint64_t(c[0] + 1) << 42) | (std::uint64_t(c[1] + 1) << 21) |
+           std::uint64_t(c[2] + 1);
+  }
+  template <class F>
+  void scan_cell(const std::array<long, 3>& c, F&& f) const {
+    for (int a = 0; a < 3; ++a)
+      if (c[a] < -1 || c[a] > dims_[a]) return;
+    const auto it = cells_.find(key(c));
+    if (it == cells_.end()) return;
+    for (Index i = it->second.first; i < it->second.second; ++i) f(order_[i]);
+  }
+
+  const std::vector<Vec3>& points_;
+  Vec3 origin_ = Vec3::Zero();
+  double cell_ = 1.0;
+  std::array<long, 3> dims_{};
+  std::vector<Index> order_;
+  std::unordered_map<std::uint64_t, std::pair<Index, Index>> cells_;
+};
+
+double point_segment_distance(const Vec3& p, const Vec3& a, const Vec3& b, double* t_out) {
+  const Vec3 ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  if (t_out != nullptr) *t_out = t;
+  return (p - (a + t * ab)).norm();
+}
+
+// ---- Sharp features --------------------------------------------------------------------------
+
+struct FeatureEdge {
+  Index a, b;
+};
+
+/// Feature edges of the input: dihedral angle above the threshold (and boundary edges if asked).
+std::vector<FeatureEdge> feature_edges(const TriangleMesh& mesh, const QualityOptions& options) {
+  struct HalfEdge {
+    Index lo, hi;
+    std::uint32_t face;
+    bool operator<(const HalfEdge& o) const {
+      return std::tie(lo, hi, face) < std::tie(o.lo, o.hi, o.face);
+    }
+  };
+  std::vector<HalfEdge> half;
+  half.reserve(mesh.triangles.size() * 3);
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (int i = 0; i < 3; ++i) {
+      const Index u = mesh.triangles[t][i], v = mesh.triangles[t][(i + 1) % 3];
+      half.push_back({std::min(u, v), std::max(u, v), static_cast<std::uint32_t>(t)});
+    }
+  std::sort(half.begin(), half.end());
+  const double cos_threshold = std::cos(options.feature_angle_deg * std::numbers::pi / 180.0);
+  std::vector<FeatureEdge> edges;
+  for (std::size_t i = 0; i < half.size();) {
+    std::size_t j = i + 1;
+    while (j < half.size() && half[j].lo == half[i].lo && half[j].hi == half[i].hi) ++j;
+    bool feature = false;
+    if (j - i == 1) {
+      feature = options.boundary_edges_are_features;
+    } else {
+      // Any pair of faces bending more than the threshold (more than two only if not repaired).
+      for (std::size_t x = i; x < j && !feature; ++x)
+        for (std::size_t y = x + 1; y < j && !feature; ++y)
+          feature = triangle_normal(mesh, half[x].face).dot(triangle_normal(mesh, half[y].face)) <
+                    cos_threshold;
+    }
+    if (feature) edges.push_back({half[i].lo, half[i].hi});
+    i = j;
+  }
+  return edges;
+}
+
+/// A crease polyline: vertices v0..vk of the input, closed when v0 == vk is a loop.
+struct Chain {
+  std::vector<Index> vertices;
+  bool closed = false;
+};
+
+/// Splits the feature-edge graph into chains between nodes (feature degree != 2) and loops.
+std::vector<Chain> crease_chains(std::size_t vertex_count, const std::vector<FeatureEdge>& edges,
+                                 std::vector<std::uint32_t>& degree) {
+  degree.assign(vertex_count, 0);
+  for (const auto& e : edges) ++degree[e.a], ++degree[e.b];
+  std::vector<std::uint32_t> offset(vertex_count + 1, 0);
+  for (std::size_t v = 0; v < vertex_count; ++v) offset[v + 1] = offset[v] + degree[v];
+  std::vector<std::uint32_t> incident(offset.back());
+  std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
+  for (std::uint32_t i = 0; i < edges.size(); ++i) {
+    incident[fill[edges[i].a]++] = i;
+    incident[fill[edges[i].b]++] = i;
+  }
+  std::vector<std::uint8_t> used(edges.size(), 0);
+  std::vector<Chain> chains;
+  auto walk = [&](Index start, std::uint32_t first_edge) {
+    Chain chain;
+    chain.vertices.push_back(start);
+    Index v = start;
+    std::uint32_t e = first_edge;
+    for (;;) {
+      used[e] = 1;
+      v = edges[e].a == v ? edges[e].b : edges[e].a;
+      chain.vertices.push_back(v);
+      if (degree[v] != 2 || v == start) break;
+      std::uint32_t next = e;
+      for (std::uint32_t k = offset[v]; k < offset[v + 1]; ++k)
+        if (!used[incident[k]]) next = incident[k];
+      if (next == e) break;
+      e = next;
+    }
+    chain.closed = chain.vertices.front() == chain.vertices.back() && degree[start] == 2;
+    chains.push_back(std::move(chain));
+  };
+  for (Index v = 0; v < vertex_count; ++v)
+    if (degree[v] != 2)
+      for (std::uint32_t k = offset[v]; k < offset[v + 1]; ++k)
+        if (!used[incident[k]]) walk(v, incident[k]);
+  for (std::uint32_t i = 0; i < edges.size(); ++i)
+    if (!used[i]) walk(edges[i].a, i);  // only loops of degree-2 vertices are left
+  return chains;
+}
+
+struct GapStats {
+  double max = 0.0;
+  double total = 0.0;
+  std::size_t gaps = 0;
+};
+
+/// Cuts the chain at the arc-length positions of the points on it (and at its ends, unless it is
+/// a loop) and accumulates the non-zero pieces.
+void chain_gaps(const TriangleMesh& mesh, const Chain& chain, const std::vector<Vec3>& points,
+                const PointGrid& grid, double eps, std::vector<std::uint8_t>& on_crease,
+                GapStats& stats) {
+  const auto& p = mesh.positions;
+  std::vector<double> positions;
+  double arc = 0.0;
+  for (std::size_t i = 0; i + 1 < chain.vertices.size(); ++i) {
+    const Vec3& a = p[chain.vertices[i]];
+    const Vec3& b = p[chain.vertices[i + 1]];
+    const double len = (b - a).norm();
+    const Vec3 margin = Vec3::Constant(eps);
+    grid.for_each_in_box(a.cwiseMin(b) - margin, a.cwiseMax(b) + margin, [&](Index s) {
+      double t = 0.0;
+      if (point_segment_distance(points[s], a, b, &t) < eps) {
+        positions.push_back(arc + t * len);
+        on_crease[s] = 1;
+      }
+    });
+    arc += len;
+  }
+  const double length = arc;
+  std::sort(positions.begin(), positions.end());
+  auto add = [&](double g) {
+    if (g > 0.0) {
+      stats.max = std::max(stats.max, g);
+      ++stats.gaps;
+    }
+  };
+  stats.total += length;
+  if (positions.empty()) {
+    add(length);
+    return;
+  }
+  for (std::size_t i = 0; i + 1 < positions.size(); ++i) add(positions[i + 1] - positions[i]);
+  if (chain.closed) {
+    add(positions.front() + length - positions.back());
+  } else {
+    add(positions.front());
+    add(length - positions.back());
+  }
+}
+
+// ---- Geodesic nearest neighbours -------------------------------------------------------------
+
+struct PerPoint {
+  double nn = kInf;            ///< geodesic nearest-neighbour distance
+  double pair_ratio = kInf;    ///< min d / max(R(s), R(t)) over pairs found from s
+  std::size_t violations = 0;  ///< pairs found from s with ratio < 1
+};
+
+/// Per-thread state: a search and a copy of the "vertex holds a point" mask, whose source entry
+/// is cleared while growing from it.
+struct SearchState {
+  SearchState(const TriangleMesh& mesh, const VertexAdjacency& adjacency, Geodesic method,
+              const std::vector<std::uint8_t>& mask)
+      : search(mesh, adjacency, method), stop(mask) {}
+  GeodesicSearch search;
+  std::vector<std::uint8_t> stop;
+};
+
+}  // namespace
+
+PointCloud read_point_cloud_ply(const std::filesystem::path& path) {
+  return parse_point_cloud(read_file_bytes(path), path.string());
+}
+
+std::vector<Vec3> read_points_ply(const std::filesystem::path& path) {
+  return read_point_cloud_ply(path).positions;
+}
+
+QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>& points,
+                              const std::vector<double>* radii, const QualityOptions& options) {
+  if (points.empty()) throw Error(ErrorCode::Usage, "quality analysis: the point set is empty");
+  if (radii != nullptr && radii->size() != points.size())
+    throw Error(ErrorCode::Usage, "quality analysis: " + std::to_string(radii->size()) +
+                                      " radii for " + std::to_string(points.size()) + " points");
+  if (!(options.feature_angle_deg > 0.0 && options.feature_angle_deg < 180.0))
+    throw Error(ErrorCode::Usage, "quality analysis: feature_angle_deg must be in (0, 180)");
+  if (!(options.geodesic_edge_fraction > 0.0 && options.geodesic_edge_fraction <= 1.0))
+    throw Error(ErrorCode::Usage, "quality analysis: geodesic_edge_fraction must be in (0, 1]");
+  if (mesh.triangles.empty()) throw Error(ErrorCode::Usage, "quality analysis: empty mesh");
+
+  QualityReport r;
+  const std::size_t n = points.size();
+  r.count = n;
+  r.area = surface_area(mesh);
+  r.bbox_diagonal = bounding_box(mesh.positions).diagonal();
+  r.spacing = 2.0 * std::sqrt(r.area / (2.0 * std::sqrt(3.0) * static_cast<double>(n)));
+  const double spacing = r.spacing;
+  const double eps = kOnFeatureFraction * r.bbox_diagonal;
+  const auto none = static_cast<Index>(n);
+
+  // Euclidean nearest neighbours.
+  const PointGrid grid(points, spacing);
+  std::vector<double> nn_euclid(n, kInf);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i)
+      nn_euclid[i] = grid.nearest(points[i], static_cast<Index>(i)).second;
+  });
+  r.d_min_euclidean = *std::min_element(nn_euclid.begin(), nn_euclid.end());
+  r.rho_euclidean = r.d_min_euclidean / spacing;
+  {
+    double sum = 0.0;
+    std::size_t finite = 0;
+    for (double d : nn_euclid) {
+      if (!std::isfinite(d)) continue;
+      sum += d / spacing;
+      ++finite;
+    }
+    r.mean_nn_euclidean = finite > 0 ? sum / static_cast<double>(finite) : kInf;
+  }
+
+  // Sharp features: corners and gaps along the creases.
+  const std::vector<FeatureEdge> features = feature_edges(mesh, options);
+  std::vector<std::uint32_t> degree;
+  const std::vector<Chain> chains = crease_chains(mesh.positions.size(), features, degree);
+  r.feature_edges = features.size();
+  r.crease_chains = chains.size();
+  std::vector<std::uint8_t> on_crease(n, 0);
+  GapStats gaps;
+  for (const Chain& chain : chains) chain_gaps(mesh, chain, points, grid, eps, on_crease, gaps);
+  r.crease_length = gaps.total;
+  r.crease_points = static_cast<std::size_t>(std::count(on_crease.begin(), on_crease.end(), 1));
+  r.feature_gap_max = gaps.max / spacing;
+  r.feature_gap_mean = gaps.gaps > 0 ? gaps.total / static_cast<double>(gaps.gaps) / spacing : 0.0;
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    if (degree[v] < 3) continue;
+    ++r.corners;
+    if (grid.nearest(mesh.positions[v], none).second < eps) ++r.corners_hit;
+  }
+
+  // M_ref and the snapped points.
+  SubdivisionOptions sub_options;
+  sub_options.mode = SubdivisionMode::Auto;
+  sub_options.max_edge_length = options.geodesic_edge_fraction * spacing;
+  sub_options.max_vertices = options.max_reference_vertices;
+  const SubdividedMesh ref = subdivide_midpoint(mesh, sub_options);
+  const TriangleMesh& m = ref.mesh;
+  r.reference_vertices = m.positions.size();
+  r.reference_edge = ref.longest_edge;
+  const VertexAdjacency adjacency(m);
+  const PointGrid vertex_grid(m.positions, std::max(ref.longest_edge, 1e-12 * r.bbox_diagonal));
+  std::vector<Index> snapped(n);
+  double snap_sum = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto [v, d] = vertex_grid.nearest(points[i], static_cast<Index>(m.positions.size()));
+    snapped[i] = v;
+    r.snap_max = std::max(r.snap_max, d / spacing);
+    snap_sum += d / spacing;
+  }
+  r.snap_mean = snap_sum / static_cast<double>(n);
+
+  // Points per M_ref vertex (CSR), and the mask of vertices holding a point.
+  const std::size_t nv = m.positions.size();
+  std::vector<std::uint32_t> first(nv + 1, 0);
+  for (Index v : snapped) ++first[v + 1];
+  for (std::size_t v = 0; v < nv; ++v) first[v + 1] += first[v];
+  std::vector<Index> at(n);
+  {
+    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) at[fill[snapped[i]]++] = static_cast<Index>(i);
+  }
+  std::vector<std::uint8_t> mask(nv, 0);
+  for (Index v : snapped) mask[v] = 1;
+
+  // A geodesic is never shorter than the chord: that bounds the snapping error from below.
+  auto distance = [&](Index s, Index t, double d_ref) {
+    return std::max(d_ref, (points[s] - points[t]).norm());
+  };
+
+  std::vector<PerPoint> per(n);
+  tbb::enumerable_thread_specific<SearchState> states(
+      [&] { return SearchState(m, adjacency, options.geodesic, mask); });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& range) {
+    SearchState& state = states.local();
+    for (std::size_t si = range.begin(); si != range.end(); ++si) {
+      const auto s = static_cast<Index>(si);
+      const Index v = snapped[s];
+      PerPoint& out = per[s];
+      for (std::uint32_t k = first[v]; k < first[v + 1]; ++k)
+        if (at[k] != s) out.nn = std::min(out.nn, distance(s, at[k], 0.0));
+      // Nearest other vertex holding a point; grow further while the front finds none.
+      state.stop[v] = 0;
+      std::size_t reached = 0;
+      for (double radius = kFirstSearch * spacing;; radius *= 4.0) {
+        const bool passed = state.search.grow(v, radius, state.stop.data());
+        const auto visited = state.search.visited();
+        if (!passed) {
+          const auto& hit = visited.back();
+          for (std::uint32_t k = first[hit.vertex]; k < first[hit.vertex + 1]; ++k)
+            out.nn = std::min(out.nn, distance(s, at[k], hit.distance));
+          break;
+        }
+        if (visited.size() == reached) break;  // the component holds no other point
+        reached = visited.size();
+      }
+      state.stop[v] = 1;
+      if (radii == nullptr) continue;
+      // Pairs (s, t) with R(s) > R(t), or equal radii and s < t, are checked from s.
+      const double rs = (*radii)[s];
+      if (!(out.nn < kRadiusSearch * rs)) continue;
+      state.search.grow(v, kRadiusSearch * rs);
+      for (const auto& visit : state.search.visited()) {
+        if (!mask[visit.vertex]) continue;
+        for (std::uint32_t k = first[visit.vertex]; k < first[visit.vertex + 1]; ++k) {
+          const Index t = at[k];
+          const double rt = (*radii)[t];
+          if (t == s || rt > rs || (rt == rs && t < s)) continue;
+          const double ratio = distance(s, t, visit.distance) / rs;
+          out.pair_ratio = std::min(out.pair_ratio, ratio);
+          if (ratio < 1.0) ++out.violations;
+        }
+      }
+    }
+  });
+
+  r.d_min_geodesic = kInf;
+  double nn_sum = 0.0;
+  std::size_t finite = 0;
+  double pair_ratio = kRadiusSearch;
+  for (const PerPoint& p : per) {
+    r.d_min_geodesic = std::min(r.d_min_geodesic, p.nn);
+    if (std::isfinite(p.nn)) {
+      nn_sum += p.nn / spacing;
+      ++finite;
+    } else {
+      ++r.isolated_points;
+    }
+    pair_ratio = std::min(pair_ratio, p.pair_ratio);
+    r.radius_violations += p.violations;
+  }
+  r.rho_geodesic = r.d_min_geodesic / spacing;
+  r.mean_nn_geodesic = finite > 0 ? nn_sum / static_cast<double>(finite) : kInf;
+  if (radii != nullptr) r.radius_ratio_min = pair_ratio;
+
+  // Coverage: one multi-source sweep from every vertex holding a point.
+  std::vector<Index> sources;
+  for (std::size_t v = 0; v < nv; ++v)
+    if (mask[v]) sources.push_back(static_cast<Index>(v));
+  std::vector<double> field(nv, kInf);
+  GeodesicSearch sweep(m, adjacency, options.geodesic);
+  sweep.relax_field(sources, field);
+  r.coverage = *std::max_element(field.begin(), field.end()) / spacing;
+  return r;
+}
+
+}  // namespace bluenoise
