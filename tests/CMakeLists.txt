@@ -4,7 +4,8 @@ include(GoogleTest)
 
 add_library(bluenoise_test_support STATIC test_support.cpp)
 target_include_directories(bluenoise_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(bluenoise_test_support PRIVATE BLUENOISE_MESH_DIR="${BLUENOISE_MESH_DIR}")
+target_compile_definitions(bluenoise_test_support PRIVATE BLUENOISE_MESH_DIR="${BLUENOISE_MESH_DIR}"
+                           BLUENOISE_BIN_DEFAULT="$<TARGET_FILE:bluenoise>")
 target_link_libraries(bluenoise_test_support PUBLIC GTest::gtest nlohmann_json::nlohmann_json bluenoise_flags)
 
 # One GoogleTest executable per module.
@@ -26,7 +27,7 @@ foreach(name IN LISTS BLUENOISE_TESTS)
     add_executable(${name} ${name}.cpp)
     target_link_libraries(${name} PRIVATE bluenoise::core bluenoise_test_support GTest::gtest_main
                           bluenoise_flags)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                         PROPERTIES ENVIRONMENT "BLUENOISE_BIN=$<TARGET_FILE:bluenoise>")
+    add_dependencies(${name} bluenoise)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()

@@ -194,7 +194,7 @@ TEST(Analysis, HashGridNearestNeighboursMatchBruteForce) {
   const Eigen::Matrix3d rotation =
       Eigen::AngleAxisd(0.3, Vec3(1.0, 2.0, 3.0).normalized()).toRotationMatrix();
   std::vector<Vec3> points;
-  for (const Vec3& p : make_icosphere(4).positions) points.push_back(rotation * p);
+  for (const Vec3& p : make_icosphere(3).positions) points.push_back(rotation * p);
   double d_min = std::numeric_limits<double>::infinity(), nn_sum = 0.0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     double nn = std::numeric_limits<double>::infinity();

@@ -17,7 +17,8 @@ std::filesystem::path shared_mesh(const std::string& file) { return shared_mesh_
 
 std::filesystem::path bluenoise_binary() {
   const char* env = std::getenv("BLUENOISE_BIN");
-  return env != nullptr ? std::filesystem::path(env) : std::filesystem::path("bluenoise");
+  return env != nullptr && *env != '\0' ? std::filesystem::path(env)
+                                          : std::filesystem::path(BLUENOISE_BIN_DEFAULT);
 }
 
 }  // namespace bluenoise::testing

@@ -11,7 +11,7 @@ namespace bluenoise::testing {
 std::filesystem::path shared_mesh_dir();
 /// Path of one shared mesh; calls GTEST_SKIP-worthy failure text via `why` when missing.
 std::filesystem::path shared_mesh(const std::string& file);
-/// The `bluenoise` executable under test (from $BLUENOISE_BIN).
+/// The `bluenoise` executable under test ($BLUENOISE_BIN, else the one this build made).
 std::filesystem::path bluenoise_binary();
 
 }  // namespace bluenoise::testing

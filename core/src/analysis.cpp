@@ -16,6 +16,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -406,6 +407,48 @@ double point_segment_distance(const Vec3& p, const Vec3& a, const Vec3& b, doubl
   return (p - (a + t * ab)).norm();
 }
 
+/// Spreads the low 21 bits of x to every third bit (Morton / Z-order interleaving).
+std::uint64_t spread_bits(std::uint64_t x) {
+  x &= 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+
+/// Renumbers the vertices along a Z-order curve of cubic cells of size `cell`, so that a
+/// geodesic search on M_ref (whose midpoints are appended in split order, scattered over the
+/// mesh) touches memory that is close together. The geometry is unchanged.
+void reorder_along_z_curve(TriangleMesh& mesh, double cell) {
+  const std::size_t nv = mesh.positions.size();
+  if (nv < 2) return;
+  const BoundingBox box = bounding_box(mesh.positions);
+  const double size = std::max({cell, (box.max - box.min).maxCoeff() / double(1 << 21), 1e-300});
+  std::vector<std::pair<std::uint64_t, Index>> keyed(nv);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 4096), [&](const auto& range) {
+    for (std::size_t v = range.begin(); v != range.end(); ++v) {
+      std::uint64_t code = 0;
+      for (int a = 0; a < 3; ++a) {
+        const double c = std::floor((mesh.positions[v][a] - box.min[a]) / size);
+        code |= spread_bits(static_cast<std::uint64_t>(std::clamp(c, 0.0, double(0x1fffff)))) << a;
+      }
+      keyed[v] = {code, static_cast<Index>(v)};
+    }
+  });
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<Index> new_index(nv);
+  std::vector<Vec3> positions(nv);
+  for (std::size_t i = 0; i < nv; ++i) {
+    new_index[keyed[i].second] = static_cast<Index>(i);
+    positions[i] = mesh.positions[keyed[i].second];
+  }
+  mesh.positions = std::move(positions);
+  for (Triangle& t : mesh.triangles)
+    for (Index& v : t) v = new_index[v];
+}
+
 // ---- Sharp features --------------------------------------------------------------------------
 
 struct FeatureEdge {
@@ -567,6 +610,46 @@ struct SearchState {
   std::vector<std::uint8_t> stop;
 };
 
+/// Sources per sweep of coverage_distance(): a spatially compact group (vertex indices follow
+/// the Z-order curve), large enough that the fronts leaking into neighbouring groups stay cheap.
+constexpr std::size_t kCoverageGroup = 1024;
+
+/// max over vertices of the multi-source distance to `sources` (sorted, so Z-ordered). Groups of
+/// sources are swept in parallel into per-thread fields that start at `cap`, which bounds each
+/// sweep to the vertices within `cap` of its group; the per-vertex minimum over the groups is the
+/// multi-source distance wherever that is below `cap`. When some vertex is not within `cap` of
+/// any source, one unbounded sequential sweep gives the exact answer.
+double coverage_distance(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                         Geodesic method, const std::vector<Index>& sources, double cap) {
+  const std::size_t nv = mesh.positions.size();
+  struct Sweep {
+    Sweep(const TriangleMesh& m, const VertexAdjacency& a, Geodesic g, double init)
+        : search(m, a, g), field(m.positions.size(), init) {}
+    GeodesicSearch search;
+    std::vector<double> field;
+  };
+  const std::size_t groups = (sources.size() + kCoverageGroup - 1) / kCoverageGroup;
+  tbb::enumerable_thread_specific<Sweep> sweeps(
+      [&] { return Sweep(mesh, adjacency, method, cap); });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, groups, 1), [&](const auto& range) {
+    Sweep& sweep = sweeps.local();
+    for (std::size_t g = range.begin(); g != range.end(); ++g) {
+      const std::size_t begin = g * kCoverageGroup;
+      const std::size_t count = std::min(kCoverageGroup, sources.size() - begin);
+      sweep.search.relax_field(std::span(sources).subspan(begin, count), sweep.field);
+    }
+  });
+  std::vector<double> best(nv, cap);
+  for (const Sweep& sweep : sweeps)
+    for (std::size_t v = 0; v < nv; ++v) best[v] = std::min(best[v], sweep.field[v]);
+  const double largest = *std::max_element(best.begin(), best.end());
+  if (largest < cap) return largest;
+  std::vector<double> field(nv, kInf);
+  GeodesicSearch search(mesh, adjacency, method);
+  search.relax_field(sources, field);
+  return *std::max_element(field.begin(), field.end());
+}
+
 }  // namespace
 
 PointCloud read_point_cloud_ply(const std::filesystem::path& path) {
@@ -643,12 +726,15 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
   sub_options.mode = SubdivisionMode::Auto;
   sub_options.max_edge_length = options.geodesic_edge_fraction * spacing;
   sub_options.max_vertices = options.max_reference_vertices;
-  const SubdividedMesh ref = subdivide_midpoint(mesh, sub_options);
+  SubdividedMesh ref = subdivide_midpoint(mesh, sub_options);
+  reorder_along_z_curve(ref.mesh, 4.0 * ref.longest_edge);
   const TriangleMesh& m = ref.mesh;
   r.reference_vertices = m.positions.size();
   r.reference_edge = ref.longest_edge;
   const VertexAdjacency adjacency(m);
-  const PointGrid vertex_grid(m.positions, std::max(ref.longest_edge, 1e-12 * r.bbox_diagonal));
+  // A few M_ref vertices per cell: fewer cells to hash, a handful of distances per query.
+  const PointGrid vertex_grid(m.positions,
+                              std::max(3.0 * ref.longest_edge, 1e-12 * r.bbox_diagonal));
   std::vector<Index> snapped(n);
   double snap_sum = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -742,14 +828,11 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
   r.mean_nn_geodesic = finite > 0 ? nn_sum / static_cast<double>(finite) : kInf;
   if (radii != nullptr) r.radius_ratio_min = pair_ratio;
 
-  // Coverage: one multi-source sweep from every vertex holding a point.
+  // Coverage: the largest distance from an M_ref vertex to the nearest vertex holding a point.
   std::vector<Index> sources;
   for (std::size_t v = 0; v < nv; ++v)
     if (mask[v]) sources.push_back(static_cast<Index>(v));
-  std::vector<double> field(nv, kInf);
-  GeodesicSearch sweep(m, adjacency, options.geodesic);
-  sweep.relax_field(sources, field);
-  r.coverage = *std::max_element(field.begin(), field.end()) / spacing;
+  r.coverage = coverage_distance(m, adjacency, options.geodesic, sources, 2.0 * spacing) / spacing;
   return r;
 }
 

@@ -46,18 +46,43 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& opti
     sub_options.max_edge_length = options.auto_edge_fraction * r_min;
     report.h_sub = sub_options.max_edge_length;
   }
-  const SubdividedMesh sub = subdivide_midpoint(mesh, sub_options);
+  const bool classify = options.features == FeatureMode::Classify;
+  const double sigma = classify ? resolve_sigma(options.classification, report.bbox_diagonal) : 0;
+  const double h_vote = kVoteEdgeFraction * sigma;
+
+  // When M_sub is finer than the vote mesh, build the vote mesh first and refine it into M_sub:
+  // the tensors are then integrated once at the vote resolution and interpolated to the new
+  // vertices, so classification costs O(|M_sub|) however large N is.
+  const bool vote_first = classify && options.subdivision == SubdivisionMode::Auto &&
+                          sub_options.max_edge_length < h_vote;
+  SubdividedMesh vote;
+  if (vote_first) {
+    vote = subdivide_midpoint(
+        mesh, {.mode = SubdivisionMode::Auto, .max_edge_length = h_vote,
+               .max_vertices = options.max_subdivided_vertices});
+  }
+  const SubdividedMesh sub = subdivide_midpoint(vote_first ? vote.mesh : mesh, sub_options);
   report.subdivided_vertices = sub.mesh.positions.size();
   report.subdivided_triangles = sub.mesh.triangles.size();
   report.subdivided_longest_edge = sub.longest_edge;
   report.timings.subdivide = clock.lap();
 
   const VertexAdjacency adjacency(sub.mesh);
-  const Classification classification =
-      options.features == FeatureMode::Classify
-          ? classify_vertices(sub.mesh, adjacency, options.classification)
-          : uniform_classification(sub.mesh.positions.size());
+  Classification classification;
+  if (!classify) {
+    classification = uniform_classification(sub.mesh.positions.size());
+  } else if (vote_first) {
+    const VertexAdjacency vote_adjacency(vote.mesh);
+    std::vector<Eigen::Matrix3d> tensors =
+        vote_tensors(vote.mesh, vote_adjacency, vote.mesh.positions.size(), sigma);
+    interpolate_tensors(tensors, sub.parents);
+    classification = classify_vertices(sub.mesh, adjacency, tensors, sigma, options.classification);
+    classification.vote_vertices = vote.mesh.positions.size();
+  } else {
+    classification = classify_vertices(sub.mesh, adjacency, options.classification);
+  }
   report.sigma = classification.sigma;
+  report.vote_vertices = classification.vote_vertices;
   report.vertex_classes = classification.counts;
   report.timings.classify = clock.lap();
 

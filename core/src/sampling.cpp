@@ -63,11 +63,11 @@ struct Pass {
 /// sample lies within R(v), skip when v lies within R(s)) with the test moved to acceptance
 /// time, so no dart is wasted. Distances are measured from the earlier sample.
 Pass throw_darts(GeodesicSearch& search, const std::vector<Index>& order,
-                 const std::vector<double>& radii, double scale, std::vector<std::uint8_t>& taken) {
+                 const std::vector<double>& radii, std::vector<std::uint8_t>& taken) {
   Pass pass;
   std::vector<std::uint8_t> covered(radii.size(), 0);
   std::fill(taken.begin(), taken.end(), 0);
-  const double reach = scale * *std::max_element(radii.begin(), radii.end());
+  const double reach = *std::max_element(radii.begin(), radii.end());
   for (Index v : order) {
     if (covered[v]) continue;
     ++pass.trials;
@@ -75,9 +75,36 @@ Pass throw_darts(GeodesicSearch& search, const std::vector<Index>& order,
     pass.samples.push_back(v);
     search.grow(v, reach);
     for (const auto& [u, d] : search.visited())
-      if (d < scale * std::max(radii[v], radii[u])) covered[u] = 1;
+      if (d < std::max(radii[v], radii[u])) covered[u] = 1;
   }
   return pass;
+}
+
+/// For each corner, the geodesic distance to the nearest other corner (either direction),
+/// searched up to `reach`; infinity for other vertices and for isolated corners.
+std::vector<double> corner_gaps(GeodesicSearch& search, const Classification& classification,
+                                double reach) {
+  std::vector<double> gaps(classification.classes.size(), GeodesicSearch::kInfinity);
+  for (std::size_t c = 0; c < gaps.size(); ++c) {
+    if (classification.classes[c] != VertexClass::Corner) continue;
+    search.grow(static_cast<Index>(c), reach);
+    for (const auto& [u, d] : search.visited()) {
+      if (u == c || classification.classes[u] != VertexClass::Corner) continue;
+      gaps[c] = std::min(gaps[c], d);
+      gaps[u] = std::min(gaps[u], d);
+    }
+  }
+  return gaps;
+}
+
+/// scale * R(v), except that a corner's radius never reaches the nearest other corner: every
+/// corner of the input is a sample, and the conflict rule still holds between corners.
+std::vector<double> scaled_radii(const std::vector<double>& radii, const std::vector<double>& gaps,
+                                 double scale) {
+  std::vector<double> scaled(radii.size());
+  for (std::size_t v = 0; v < radii.size(); ++v)
+    scaled[v] = std::min(scale * radii[v], gaps[v] * (1.0 - 1e-9));
+  return scaled;
 }
 
 /// Farthest-point insertion until `target` samples: each step adds the vertex with the largest
@@ -162,14 +189,16 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
   // Exact mode starts ~4% above the calibrated radius so one pass lands a little under N,
   // then fills the largest gaps. A pass that still overshoots is redone at a larger radius.
   double scale = options.count == CountMode::Exact ? 1.04 : 1.0;
-  Pass pass = throw_darts(search, order, radii, scale, taken);
+  const std::vector<double> gaps =
+      corner_gaps(search, classification, 2.0 * *std::max_element(radii.begin(), radii.end()));
+  Pass pass = throw_darts(search, order, scaled_radii(radii, gaps, scale), taken);
   result.trials = pass.trials;
   result.passes = 1;
   if (options.count == CountMode::Exact) {
     while (pass.samples.size() > target) {
       scale *= 1.02 * std::sqrt(static_cast<double>(pass.samples.size()) /
                                 static_cast<double>(target));
-      pass = throw_darts(search, order, radii, scale, taken);
+      pass = throw_darts(search, order, scaled_radii(radii, gaps, scale), taken);
       result.trials += pass.trials;
       ++result.passes;
     }
@@ -180,12 +209,13 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
   }
 
   result.vertices = std::move(pass.samples);
+  const std::vector<double> final_radii = scaled_radii(radii, gaps, result.radius_scale);
   SampleSet& s = result.samples;
   for (Index v : result.vertices) {
     s.positions.push_back(mesh.positions[v]);
     s.normals.push_back(vertex_normal(mesh, adjacency, v));
     s.classes.push_back(classification.classes[v]);
-    s.radii.push_back(result.radius_scale * radii[v]);
+    s.radii.push_back(final_radii[v]);
     ++result.counts[static_cast<std::size_t>(classification.classes[v])];
   }
   return result;

@@ -67,6 +67,7 @@ class EdgeSplitter {
     const Index a = from(h), b = to(h);
     const auto m = static_cast<Index>(positions_.size());
     positions_.push_back(0.5 * (positions_[a] + positions_[b]));
+    parents_.push_back({a, b});
     const std::int64_t g = twins_[h];
     const std::size_t t_new = split_side(h, m, touched);
     if (g == kNoTwin) return;
@@ -76,6 +77,8 @@ class EdgeSplitter {
     link(h, 3 * s_new);
     link(3 * t_new, gs);
   }
+
+  std::vector<std::array<Index, 2>> take_parents() { return std::move(parents_); }
 
   TriangleMesh take_mesh() {
     TriangleMesh out;
@@ -120,6 +123,7 @@ class EdgeSplitter {
   }
 
   std::vector<Vec3> positions_;
+  std::vector<std::array<Index, 2>> parents_;
   std::vector<Index> corners_;
   std::vector<std::int64_t> twins_;
   std::size_t max_vertices_;
@@ -128,7 +132,8 @@ class EdgeSplitter {
 /// Longest-edge-first bisection until every edge is at most h. Edges wait in buckets of
 /// quarter octaves of length (2^(b/4) h), so "longest first" holds to within a factor 1.19
 /// at O(1) per edge; within a bucket, last in first out.
-TriangleMesh subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t max_vertices) {
+void subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t max_vertices,
+                         SubdividedMesh& result) {
   EdgeSplitter splitter(mesh, max_vertices);
   struct Entry {
     double length;
@@ -158,11 +163,13 @@ TriangleMesh subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t
     if (splitter.length(entry.half_edge) != entry.length) continue;
     splitter.split(entry.half_edge, push);
   }
-  return splitter.take_mesh();
+  result.parents = splitter.take_parents();
+  result.mesh = splitter.take_mesh();
 }
 
 /// One uniform 1-to-4 split: a midpoint on every edge, four triangles per triangle.
-TriangleMesh split_one_to_four(const TriangleMesh& mesh, std::size_t max_vertices) {
+TriangleMesh split_one_to_four(const TriangleMesh& mesh, std::size_t max_vertices,
+                               std::vector<std::array<Index, 2>>& parents) {
   TriangleMesh out;
   out.positions = mesh.positions;
   std::map<std::pair<Index, Index>, Index> midpoint;
@@ -173,6 +180,7 @@ TriangleMesh split_one_to_four(const TriangleMesh& mesh, std::size_t max_vertice
       if (out.positions.size() >= max_vertices) throw_too_large(max_vertices);
       it->second = static_cast<Index>(out.positions.size());
       out.positions.push_back(0.5 * (mesh.positions[a] + mesh.positions[b]));
+      parents.push_back({a, b});
     }
     return it->second;
   };
@@ -202,14 +210,15 @@ SubdividedMesh subdivide_midpoint(const TriangleMesh& mesh, const SubdivisionOpt
   if (options.mode == SubdivisionMode::Auto) {
     if (!(options.max_edge_length > 0.0) || !std::isfinite(options.max_edge_length))
       throw Error(ErrorCode::Usage, "subdivision: max_edge_length must be a positive length");
-    result.mesh = subdivide_to_length(mesh, options.max_edge_length, options.max_vertices);
+    subdivide_to_length(mesh, options.max_edge_length, options.max_vertices, result);
   } else {
     if (options.levels < 0) throw Error(ErrorCode::Usage, "subdivision levels must be >= 0");
     result.mesh = mesh;
     for (int k = 0; k < options.levels; ++k)
-      result.mesh = split_one_to_four(result.mesh, options.max_vertices);
+      result.mesh = split_one_to_four(result.mesh, options.max_vertices, result.parents);
     result.levels = options.levels;
   }
+  result.input_vertices = mesh.positions.size();
   result.longest_edge = longest_edge(result.mesh);
   return result;
 }

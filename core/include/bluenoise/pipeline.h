@@ -63,6 +63,7 @@ struct SamplingReport {
   std::size_t subdivided_triangles = 0;
   double subdivided_longest_edge = 0.0;
   double h_sub = 0.0;  ///< auto: target longest edge; uniform: 0
+  std::size_t vote_vertices = 0;  ///< vertices of the mesh the normal tensors were integrated on
   // Parameters actually used
   PipelineOptions options;
   double sigma = 0.0;

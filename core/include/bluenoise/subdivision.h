@@ -5,7 +5,9 @@
 
 #include "bluenoise/mesh.h"
 
+#include <array>
 #include <cstddef>
+#include <vector>
 
 namespace bluenoise {
 
@@ -23,6 +25,9 @@ struct SubdivisionOptions {
 
 struct SubdividedMesh {
   TriangleMesh mesh;         ///< M_sub; its first vertices are the input's, in the same order
+  /// For each new vertex (index input_vertices + i): the edge (a, b) whose midpoint it is.
+  std::vector<std::array<Index, 2>> parents;
+  std::size_t input_vertices = 0;
   double longest_edge = 0.0; ///< the longest edge of M_sub
   int levels = 0;            ///< uniform levels applied (0 for Auto)
 };
