@@ -16,11 +16,13 @@ echo "== clang-format check"
 git ls-files '*.cpp' '*.h' | xargs clang-format --dry-run --Werror
 
 echo "== release build (-Werror) and tests"
-BUILD_DIR="$root/build" bash scripts/build.sh -DBLUENOISE_WERROR=ON
+BUILD_DIR="$root/build" bash scripts/build.sh -DBLUENOISE_WERROR=ON -DBLUENOISE_BUILD_TESTS=ON \
+  -DBLUENOISE_BUILD_BENCH=ON
 ctest --test-dir "$root/build" --output-on-failure -j 2 --timeout 900
 
 echo "== ASan+UBSan build and tests"
 BUILD_DIR="$root/build-asan" BUILD_TYPE=RelWithDebInfo bash scripts/build.sh \
-  -DBLUENOISE_WERROR=ON -DBLUENOISE_SANITIZE=address,undefined -DBLUENOISE_BUILD_BENCH=OFF
+  -DBLUENOISE_WERROR=ON -DBLUENOISE_SANITIZE=address,undefined -DBLUENOISE_BUILD_TESTS=ON \
+  -DBLUENOISE_BUILD_BENCH=OFF
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j 2 --timeout 1800

@@ -339,6 +339,18 @@ class PointGrid {
     double best_d2 = kInf;
     const long max_ring = std::max({dims_[0], dims_[1], dims_[2]}) + 1;
     for (long r = 0; r <= max_ring; ++r) {
+      // A ring with more cells than the grid has non-empty ones: scanning every point is cheaper.
+      const auto ring_cells = static_cast<double>(2 * r + 1) * double(2 * r + 1) * 6.0;
+      if (ring_cells > static_cast<double>(cells_.size()) + 64.0) {
+        for (std::size_t p = 0; p < points_.size(); ++p) {
+          const double d2 = (points_[p] - q).squaredNorm();
+          if (p != exclude && d2 < best_d2) {
+            best_d2 = d2;
+            best = static_cast<Index>(p);
+          }
+        }
+        break;
+      }
       for (long i = c[0] - r; i <= c[0] + r; ++i)
         for (long j = c[1] - r; j <= c[1] + r; ++j) {
           const bool side = i == c[0] - r || i == c[0] + r || j == c[1] - r || j == c[1] + r;

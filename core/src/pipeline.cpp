@@ -27,7 +27,11 @@ class Stopwatch {
 
 }  // namespace
 
-PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& options) {
+PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requested) {
+  PipelineOptions options = requested;
+  if (!(options.sampling.alpha > 0.0))
+    options.sampling.alpha =
+        options.features == FeatureMode::Uniform ? kDefaultUniformAlpha : kDefaultAlpha;
   PipelineResult result;
   SamplingReport& report = result.report;
   report.options = options;

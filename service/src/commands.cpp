@@ -33,7 +33,7 @@ struct SampleArgs {
   std::string report;
   std::string geodesic = "fmm";
   std::string subdivision = "auto";
-  double alpha = kDefaultAlpha;
+  double alpha = 0.0;  // 0: the calibrated default for the mode
   int threads = 0;
   bool ascii = false;
 };
@@ -133,7 +133,8 @@ int run_command_line(int argc, char** argv) {
   sample_cmd->add_option("--geodesic", sample.geodesic, "Geodesic distance")
       ->check(CLI::IsMember({"dijkstra", "fmm"}));
   sample_cmd->add_option("--subdivision", sample.subdivision, "auto or K uniform 1-to-4 splits");
-  sample_cmd->add_option("--alpha", sample.alpha, "Radius factor alpha")
+  sample_cmd->add_option("--alpha", sample.alpha,
+                         "Radius factor alpha (default 0.77, 0.72 with --uniform; paper 0.65)")
       ->check(CLI::Range(1e-3, 10.0));
   sample_cmd->add_option("--threads", sample.threads, "oneTBB threads (0: all cores)")
       ->check(CLI::Range(0, 1024));

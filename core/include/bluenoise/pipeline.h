@@ -27,7 +27,9 @@ enum class FeatureMode {
 };
 
 struct PipelineOptions {
-  SamplingOptions sampling;
+  /// sampling.alpha <= 0 means the calibrated default for the feature mode (kDefaultAlpha or
+  /// kDefaultUniformAlpha); the report gives the value used.
+  SamplingOptions sampling{.alpha = 0.0};
   FeatureMode features = FeatureMode::Classify;
   SubdivisionMode subdivision = SubdivisionMode::Auto;
   int subdivision_levels = 1;                  ///< for SubdivisionMode::Uniform

@@ -22,9 +22,11 @@ enum class CountMode {
 };
 
 /// The paper's alpha is 0.65; with accurate geodesics that gives ~1.2-1.5 N samples, so the
-/// default is calibrated to land near N (README "Sample count" has both measurements).
+/// defaults are calibrated to land near N (bench/results/alpha_calibration.md has the counts):
+/// with classification (features shrink the radius and add samples) and without.
 inline constexpr double kPaperAlpha = 0.65;
-inline constexpr double kDefaultAlpha = 0.74;
+inline constexpr double kDefaultAlpha = 0.77;
+inline constexpr double kDefaultUniformAlpha = 0.72;
 
 struct SamplingOptions {
   std::size_t target_samples = 1000;  ///< N, >= 1
