@@ -9,6 +9,7 @@
 #   BLUENOISE_MESHES   the shared meshes               (default <repo>/../shared/meshes)
 #   BENCH_THREADS      --threads passed to bluenoise   (default 2: at most 2 cores)
 #   BENCH_TIMEOUT      seconds per command             (default 1800)
+#   BENCH_RESULTS      where the Markdown results go   (default <repo>/bench/results)
 
 bench_here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 bench_repo="$(cd "$bench_here/.." && pwd)"
@@ -19,7 +20,7 @@ BN_REFINE="${BLUENOISE_REFINE:-$bench_build/bench/bluenoise-refine}"
 BN_MESHES="$(realpath -m "${BLUENOISE_MESHES:-$bench_repo/../shared/meshes}")"
 BN_THREADS="${BENCH_THREADS:-2}"
 BN_TIMEOUT="${BENCH_TIMEOUT:-1800}"
-BN_RESULTS="$bench_here/results"
+BN_RESULTS="${BENCH_RESULTS:-$bench_here/results}"
 BN_UTIL="$bench_here/bench_util.py"
 
 bench_say() { echo "[$(basename "$0")] $*" >&2; }

@@ -77,6 +77,9 @@ int run(int argc, char** argv) {
   app.add_option("--edge-fraction", options.geodesic_edge_fraction,
                  "longest M_ref edge, as a fraction of the spacing")
       ->check(CLI::Range(1e-3, 1.0));
+  app.add_option("--radius-tolerance", options.radius_tolerance,
+                 "pairs closer than (1 - this) * max(R(s), R(t)) are violations")
+      ->check(CLI::Range(0.0, 0.5));
   app.add_flag("--ignore-radii", ignore_radii, "do not use the PLY's radius property");
   try {
     app.parse(argc, argv);
@@ -102,6 +105,7 @@ int run(int argc, char** argv) {
       {"geodesic", options.geodesic == bluenoise::Geodesic::Fmm ? "fmm" : "dijkstra"},
       {"feature_angle_deg", options.feature_angle_deg},
       {"geodesic_edge_fraction", options.geodesic_edge_fraction},
+      {"radius_tolerance", options.radius_tolerance},
       {"mesh_vertices", repaired.mesh.positions.size()},
       {"mesh_triangles", repaired.mesh.triangles.size()}};
   out.update(to_json(report));

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
+#include <oneapi/tbb/task_arena.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -99,6 +100,11 @@ TEST(Analysis, RadiusRatioFindsEveryPairCloserThanItsRadius) {
   const QualityReport bad = analyze_samples(sphere, points, &radii);
   EXPECT_NEAR(*bad.radius_ratio_min, kArc / 1.2, 0.02 * kArc / 1.2);
   EXPECT_EQ(bad.radius_violations, 30u);
+  // Within the tolerance is not a violation; without it, it is.
+  radii.assign(points.size(), 1.005 * kArc);
+  EXPECT_EQ(analyze_samples(sphere, points, &radii).radius_violations, 0u);
+  EXPECT_EQ(analyze_samples(sphere, points, &radii, {.radius_tolerance = 0.0}).radius_violations,
+            30u);
   // One larger radius: the pairs of that point are judged by it.
   radii.assign(points.size(), 1.0);
   radii[0] = 1.2;
@@ -211,6 +217,30 @@ TEST(Analysis, HashGridNearestNeighboursMatchBruteForce) {
   EXPECT_LT(r.d_min_geodesic, 1.03 * r.d_min_euclidean);
   EXPECT_GE(r.mean_nn_geodesic, r.mean_nn_euclidean);
   EXPECT_EQ(r.isolated_points, 0u);
+}
+
+TEST(Analysis, SameReportWhateverTheThreadCount) {
+  const TriangleMesh sphere = make_icosphere(4);
+  const Eigen::Matrix3d rotation =
+      Eigen::AngleAxisd(0.7, Vec3(3.0, 1.0, 2.0).normalized()).toRotationMatrix();
+  std::vector<Vec3> points;
+  std::vector<double> radii;
+  for (const Vec3& p : make_icosphere(3).positions) {
+    points.push_back(rotation * p);
+    radii.push_back(0.1 + 0.02 * std::abs(p.z()));
+  }
+  const QualityReport parallel = analyze_samples(sphere, points, &radii);
+  QualityReport serial;
+  tbb::task_arena one_thread(1);
+  one_thread.execute([&] { serial = analyze_samples(sphere, points, &radii); });
+  EXPECT_EQ(parallel.d_min_geodesic, serial.d_min_geodesic);
+  EXPECT_EQ(parallel.mean_nn_geodesic, serial.mean_nn_geodesic);
+  EXPECT_EQ(parallel.mean_nn_euclidean, serial.mean_nn_euclidean);
+  EXPECT_EQ(parallel.coverage, serial.coverage);
+  EXPECT_EQ(parallel.radius_ratio_min, serial.radius_ratio_min);
+  EXPECT_EQ(parallel.radius_violations, serial.radius_violations);
+  EXPECT_EQ(parallel.snap_max, serial.snap_max);
+  EXPECT_GT(parallel.coverage, 0.0);
 }
 
 TEST(Analysis, PointsAloneInTheirComponentAreIsolated) {

@@ -91,15 +91,37 @@ TEST(Sampling, FastMarchingResultKeepsTheRadiusFromEverySample) {
   const auto radii = radii_of(s, r, o);
   std::vector<std::uint8_t> is_sample(s.sub.positions.size(), 0);
   for (Index v : r.vertices) is_sample[v] = 1;
-  // A separate search from each sample reaches no other sample within its radius; the
-  // larger-radius side of every pair therefore keeps max(R(s), R(t)).
+  // A separate search from each sample s reaches no LATER sample t (acceptance order) within
+  // max(R(s), R(t)): FMM distances are not exactly symmetric, so the guarantee is stated from
+  // the earlier sample of each pair, which is where the sampler measures it.
+  const double r_max = *std::max_element(radii.begin(), radii.end());
+  std::vector<std::size_t> rank(s.sub.positions.size(), 0);
+  for (std::size_t i = 0; i < r.vertices.size(); ++i) rank[r.vertices[i]] = i;
   GeodesicSearch search(s.sub, s.adjacency, Geodesic::Fmm);
   for (Index a : r.vertices) {
-    ASSERT_TRUE(search.grow(a, radii[a]));
-    for (const auto& visit : search.visited())
-      ASSERT_TRUE(visit.vertex == a || !is_sample[visit.vertex])
-          << "samples " << a << " and " << visit.vertex << " at " << visit.distance
-          << " < R = " << radii[a];
+    ASSERT_TRUE(search.grow(a, r_max));
+    for (const auto& [b, d] : search.visited()) {
+      if (b == a || !is_sample[b] || rank[b] < rank[a]) continue;
+      ASSERT_GE(d, std::max(radii[a], radii[b])) << "samples " << a << " and " << b;
+    }
+  }
+}
+
+TEST(Sampling, ExactModeKeepsTheConflictRuleAtTheReportedRadii) {
+  const SampledShape s = make_setup("bracket", 800);
+  const SamplingOptions o{.target_samples = 800, .seed = 2, .count = CountMode::Exact};
+  const SamplingResult r = sample_surface(s.sub, s.adjacency, s.classification, o);
+  ASSERT_EQ(r.samples.size(), 800u);
+  std::vector<double> radius_of(s.sub.positions.size(), 0.0);
+  for (std::size_t i = 0; i < r.vertices.size(); ++i) radius_of[r.vertices[i]] = r.samples.radii[i];
+  const double r_max = *std::max_element(r.samples.radii.begin(), r.samples.radii.end());
+  // Inserted samples are checked from themselves (they are measured from the new sample).
+  GeodesicSearch search(s.sub, s.adjacency, Geodesic::Fmm);
+  for (Index a : r.vertices) {
+    ASSERT_TRUE(search.grow(a, r_max));
+    for (const auto& [b, d] : search.visited())
+      if (b != a && radius_of[b] > 0.0)
+        EXPECT_GE(d, 0.98 * std::max(radius_of[a], radius_of[b])) << a << " " << b;
   }
 }
 

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <bit>
 #include <cctype>
 #include <charconv>
@@ -35,7 +36,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 /// A point is "on" a feature edge or "at" a corner within this fraction of the diagonal.
 constexpr double kOnFeatureFraction = 1e-6;
 /// Pairs are searched up to this multiple of the larger radius (QualityReport::radius_ratio_min).
-constexpr double kRadiusSearch = 1.5;
+constexpr double kRadiusSearch = 1.2;
+/// Coverage sweeps are bounded at this many spacings (a larger coverage falls back to one
+/// unbounded sweep); maximal Poisson-disk sets stay below ~1, peers' sets near 1.1.
+constexpr double kCoverageCap = 1.5;
 /// First nearest-neighbour search radius, in spacings; multiplied by 4 while nothing is found.
 constexpr double kFirstSearch = 3.0;
 
@@ -623,14 +627,18 @@ struct SearchState {
 };
 
 /// Sources per sweep of coverage_distance(): a spatially compact group (vertex indices follow
-/// the Z-order curve), large enough that the fronts leaking into neighbouring groups stay cheap.
-constexpr std::size_t kCoverageGroup = 1024;
+/// the Z-order curve). Small groups keep the heap small, large ones keep the fronts leaking into
+/// neighbouring groups cheap. CPU time measured on fandisk with 20k points (5.9M M_ref
+/// vertices): 11.4 s for one sweep from all sources; 7.4 s in groups of 64, 7.6 s of 256, 8.0 s
+/// of 1024.
+constexpr std::size_t kCoverageGroup = 64;
 
 /// max over vertices of the multi-source distance to `sources` (sorted, so Z-ordered). Groups of
-/// sources are swept in parallel into per-thread fields that start at `cap`, which bounds each
-/// sweep to the vertices within `cap` of its group; the per-vertex minimum over the groups is the
-/// multi-source distance wherever that is below `cap`. When some vertex is not within `cap` of
-/// any source, one unbounded sequential sweep gives the exact answer.
+/// sources are swept in parallel, each into a field that starts at `cap`, which bounds the sweep
+/// to the vertices within `cap` of the group; the per-vertex minimum over the groups (an atomic
+/// min, so the result does not depend on the thread count or schedule) is the multi-source
+/// distance wherever that is below `cap`. When some vertex is not within `cap` of any source,
+/// one unbounded sequential sweep gives the answer.
 double coverage_distance(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                          Geodesic method, const std::vector<Index>& sources, double cap) {
   const std::size_t nv = mesh.positions.size();
@@ -641,6 +649,7 @@ double coverage_distance(const TriangleMesh& mesh, const VertexAdjacency& adjace
     std::vector<double> field;
   };
   const std::size_t groups = (sources.size() + kCoverageGroup - 1) / kCoverageGroup;
+  std::vector<double> best(nv, cap);
   tbb::enumerable_thread_specific<Sweep> sweeps(
       [&] { return Sweep(mesh, adjacency, method, cap); });
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, groups, 1), [&](const auto& range) {
@@ -649,11 +658,16 @@ double coverage_distance(const TriangleMesh& mesh, const VertexAdjacency& adjace
       const std::size_t begin = g * kCoverageGroup;
       const std::size_t count = std::min(kCoverageGroup, sources.size() - begin);
       sweep.search.relax_field(std::span(sources).subspan(begin, count), sweep.field);
+      for (const auto& visit : sweep.search.visited()) {
+        std::atomic_ref<double> slot(best[visit.vertex]);
+        double current = slot.load(std::memory_order_relaxed);
+        while (visit.distance < current &&
+               !slot.compare_exchange_weak(current, visit.distance, std::memory_order_relaxed)) {
+        }
+        sweep.field[visit.vertex] = cap;
+      }
     }
   });
-  std::vector<double> best(nv, cap);
-  for (const Sweep& sweep : sweeps)
-    for (std::size_t v = 0; v < nv; ++v) best[v] = std::min(best[v], sweep.field[v]);
   const double largest = *std::max_element(best.begin(), best.end());
   if (largest < cap) return largest;
   std::vector<double> field(nv, kInf);
@@ -680,6 +694,8 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
                                       " radii for " + std::to_string(points.size()) + " points");
   if (!(options.feature_angle_deg > 0.0 && options.feature_angle_deg < 180.0))
     throw Error(ErrorCode::Usage, "quality analysis: feature_angle_deg must be in (0, 180)");
+  if (!(options.radius_tolerance >= 0.0 && options.radius_tolerance < 1.0))
+    throw Error(ErrorCode::Usage, "quality analysis: radius_tolerance must be in [0, 1)");
   if (!(options.geodesic_edge_fraction > 0.0 && options.geodesic_edge_fraction <= 1.0))
     throw Error(ErrorCode::Usage, "quality analysis: geodesic_edge_fraction must be in (0, 1]");
   if (mesh.triangles.empty()) throw Error(ErrorCode::Usage, "quality analysis: empty mesh");
@@ -748,10 +764,14 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
   const PointGrid vertex_grid(m.positions,
                               std::max(3.0 * ref.longest_edge, 1e-12 * r.bbox_diagonal));
   std::vector<Index> snapped(n);
+  std::vector<double> snap(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i)
+      std::tie(snapped[i], snap[i]) =
+          vertex_grid.nearest(points[i], static_cast<Index>(m.positions.size()));
+  });
   double snap_sum = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto [v, d] = vertex_grid.nearest(points[i], static_cast<Index>(m.positions.size()));
-    snapped[i] = v;
+  for (double d : snap) {
     r.snap_max = std::max(r.snap_max, d / spacing);
     snap_sum += d / spacing;
   }
@@ -815,7 +835,7 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
           if (t == s || rt > rs || (rt == rs && t < s)) continue;
           const double ratio = distance(s, t, visit.distance) / rs;
           out.pair_ratio = std::min(out.pair_ratio, ratio);
-          if (ratio < 1.0) ++out.violations;
+          if (ratio < 1.0 - options.radius_tolerance) ++out.violations;
         }
       }
     }
@@ -844,7 +864,8 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
   std::vector<Index> sources;
   for (std::size_t v = 0; v < nv; ++v)
     if (mask[v]) sources.push_back(static_cast<Index>(v));
-  r.coverage = coverage_distance(m, adjacency, options.geodesic, sources, 2.0 * spacing) / spacing;
+  r.coverage =
+      coverage_distance(m, adjacency, options.geodesic, sources, kCoverageCap * spacing) / spacing;
   return r;
 }
 

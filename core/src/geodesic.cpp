@@ -37,30 +37,34 @@ GeodesicSearch::GeodesicSearch(const TriangleMesh& mesh, const VertexAdjacency& 
       adjacency_(adjacency),
       method_(method),
       distance_(mesh.positions.size(), kInfinity),
-      final_(mesh.positions.size(), 0) {}
+      final_(mesh.positions.size(), 0),
+      origin_(mesh.positions.size(), 0) {}
 
 bool GeodesicSearch::grow(Index source, double radius, const std::uint8_t* stop) {
   const Index sources[] = {source};
-  return run(sources, radius, stop, nullptr);
+  return run(sources, radius, stop, nullptr, nullptr);
 }
 
-void GeodesicSearch::relax_field(std::span<const Index> sources, std::vector<double>& field) {
-  run(sources, kInfinity, nullptr, &field);
+void GeodesicSearch::relax_field(std::span<const Index> sources, std::vector<double>& field,
+                                 std::vector<Index>* nearest) {
+  run(sources, kInfinity, nullptr, &field, nearest);
 }
 
-void GeodesicSearch::update(Index w, double candidate, const std::vector<double>* field) {
+void GeodesicSearch::update(Index w, double candidate, Index origin,
+                            const std::vector<double>* field) {
   if (final_[w] || !(candidate < distance_[w])) return;
   if (field != nullptr && !(candidate < (*field)[w])) return;
   if (distance_[w] == kInfinity) touched_.push_back(w);
   distance_[w] = candidate;
+  origin_[w] = origin;
   heap_.emplace_back(candidate, w);
   std::push_heap(heap_.begin(), heap_.end(), std::greater<>{});
 }
 
 bool GeodesicSearch::run(std::span<const Index> sources, double radius, const std::uint8_t* stop,
-                         std::vector<double>* field) {
+                         std::vector<double>* field, std::vector<Index>* nearest) {
   reset();
-  for (Index s : sources) update(s, 0.0, field);
+  for (Index s : sources) update(s, 0.0, s, field);
   const auto& p = mesh_.positions;
   bool complete = true;
   while (!heap_.empty()) {
@@ -72,15 +76,17 @@ bool GeodesicSearch::run(std::span<const Index> sources, double radius, const st
     final_[u] = 1;
     visited_.push_back({u, d});
     if (field != nullptr) (*field)[u] = d;
+    if (nearest != nullptr) (*nearest)[u] = origin_[u];
     if (stop != nullptr && stop[u] != 0) {
       complete = false;
       break;
     }
-    for (Index w : adjacency_.neighbors(u)) update(w, d + (p[w] - p[u]).norm(), field);
+    const Index o = origin_[u];
+    for (Index w : adjacency_.neighbors(u)) update(w, d + (p[w] - p[u]).norm(), o, field);
     if (method_ == Geodesic::Fmm) {
       for (const auto& [j, k] : adjacency_.opposite_edges(u)) {
-        if (final_[j]) update(k, triangle_update(p[u], p[j], p[k], d, distance_[j]), field);
-        if (final_[k]) update(j, triangle_update(p[u], p[k], p[j], d, distance_[k]), field);
+        if (final_[j]) update(k, triangle_update(p[u], p[j], p[k], d, distance_[j]), o, field);
+        if (final_[k]) update(j, triangle_update(p[u], p[k], p[j], d, distance_[k]), o, field);
       }
     }
   }

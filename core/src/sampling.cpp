@@ -107,11 +107,15 @@ std::vector<double> scaled_radii(const std::vector<double>& radii, const std::ve
   return scaled;
 }
 
-/// Farthest-point insertion until `target` samples: each step adds the vertex with the largest
-/// distance to the samples relative to its own radius. Returns the smallest such ratio used.
+/// Farthest-point insertion until `target` samples: each step adds the vertex v with the largest
+/// key(v) = min over samples s of d(v, s) / max(R(v), R(s)), the distance relative to the
+/// conflict radius. A multi-source distance field gives the upper bound d(v, S) / R(v); the
+/// heap holds upper bounds, and the top vertex's exact key is computed by one local search
+/// before it is accepted (lazy greedy). Returns the smallest key used.
 double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii,
                        std::size_t target, std::vector<Index>& samples,
                        std::vector<std::uint8_t>& taken) {
+  const double r_max = *std::max_element(radii.begin(), radii.end());
   std::vector<double> field(radii.size(), GeodesicSearch::kInfinity);
   search.relax_field(samples, field);
   using Entry = std::pair<double, Index>;
@@ -120,22 +124,34 @@ double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii,
   for (std::size_t v = 0; v < radii.size(); ++v)
     if (!taken[v]) heap.emplace_back(field[v] / radii[v], static_cast<Index>(v));
   std::make_heap(heap.begin(), heap.end());
+  auto push = [&](double key, Index v) {
+    heap.emplace_back(key, v);
+    std::push_heap(heap.begin(), heap.end());
+  };
   double smallest = GeodesicSearch::kInfinity;
   while (samples.size() < target && !heap.empty()) {
     std::pop_heap(heap.begin(), heap.end());
-    const auto [key, v] = heap.back();
+    const auto [bound, v] = heap.back();
     heap.pop_back();
-    if (taken[v] || key != field[v] / radii[v]) continue;  // stale: the field has dropped
+    if (taken[v]) continue;
+    if (const double now = field[v] / radii[v]; now < bound) {  // the field dropped since
+      push(now, v);
+      continue;
+    }
+    // Exact key: only samples within bound * r_max can lower it below the bound.
+    double key = bound;
+    search.grow(v, bound * r_max);
+    for (const auto& [u, d] : search.visited())
+      if (taken[u]) key = std::min(key, d / std::max(radii[v], radii[u]));
+    if (!heap.empty() && key < heap.front().first) {
+      push(key, v);
+      continue;
+    }
     smallest = std::min(smallest, key);
     taken[v] = 1;
     samples.push_back(v);
     const Index source[] = {v};
     search.relax_field(source, field);
-    for (const auto& visit : search.visited()) {
-      if (taken[visit.vertex]) continue;
-      heap.emplace_back(field[visit.vertex] / radii[visit.vertex], visit.vertex);
-      std::push_heap(heap.begin(), heap.end());
-    }
   }
   return smallest;
 }

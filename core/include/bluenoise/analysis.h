@@ -41,6 +41,9 @@ struct QualityOptions {
   /// until every edge is at most this fraction of the spacing (in (0, 1]).
   double geodesic_edge_fraction = 0.1;
   Geodesic geodesic = Geodesic::Fmm;
+  /// A pair counts in QualityReport::radius_violations when d / max(R(s), R(t)) < 1 - this.
+  /// The default absorbs the disagreement between M_ref's metric and the sampler's own M_sub.
+  double radius_tolerance = 0.01;
   /// Refuse (Error(Usage)) to build an M_ref with more vertices than this.
   std::size_t max_reference_vertices = 40'000'000;
 };
@@ -70,9 +73,10 @@ struct QualityReport {
   /// (a maximal Poisson-disk set with radius r has coverage <= r / spacing).
   double coverage = 0.0;
   /// Smallest over pairs of d_geodesic(s, t) / max(R(s), R(t)) when radii were given (>= 1 for
-  /// a valid Poisson-disk set). Searched up to 1.5: a value of 1.5 means "at least 1.5".
+  /// a valid Poisson-disk set). Searched up to 1.2: a value of 1.2 means "at least 1.2".
   std::optional<double> radius_ratio_min;
-  std::size_t radius_violations = 0;  ///< pairs with d_geodesic < max(R(s), R(t)), radii given
+  /// Pairs with d_geodesic < (1 - radius_tolerance) max(R(s), R(t)), when radii were given.
+  std::size_t radius_violations = 0;
 
   // Sharp features of the input (feature edges per QualityOptions).
   std::size_t feature_edges = 0;

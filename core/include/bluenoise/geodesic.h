@@ -37,17 +37,19 @@ class GeodesicSearch {
   /// false (that vertex is last in visited()); returns true when the front passed `radius`.
   bool grow(Index source, double radius, const std::uint8_t* stop = nullptr);
 
-  /// Lowers field[u] to the distance from `source` wherever that is smaller; expands only
-  /// through vertices it improves. visited() lists the improved vertices.
-  void relax_field(std::span<const Index> sources, std::vector<double>& field);
+  /// Lowers field[u] to the distance from the nearest of `sources` wherever that is smaller;
+  /// expands only through vertices it improves. visited() lists the improved vertices. When
+  /// `nearest` is given, nearest[u] is set to the source whose front reached u.
+  void relax_field(std::span<const Index> sources, std::vector<double>& field,
+                   std::vector<Index>* nearest = nullptr);
 
   /// The vertices finalised by the last call, in the order they were finalised.
   [[nodiscard]] std::span<const Visit> visited() const { return visited_; }
 
  private:
   bool run(std::span<const Index> sources, double radius, const std::uint8_t* stop,
-           std::vector<double>* field);
-  void update(Index w, double candidate, const std::vector<double>* field);
+           std::vector<double>* field, std::vector<Index>* nearest);
+  void update(Index w, double candidate, Index origin, const std::vector<double>* field);
   void reset();
 
   const TriangleMesh& mesh_;
@@ -55,6 +57,7 @@ class GeodesicSearch {
   Geodesic method_;
   std::vector<double> distance_;
   std::vector<std::uint8_t> final_;
+  std::vector<Index> origin_;  ///< the source whose front gave distance_[v]
   std::vector<Index> touched_;
   std::vector<Visit> visited_;
   using Entry = std::pair<double, Index>;
