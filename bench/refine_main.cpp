@@ -2,17 +2,17 @@
 // bluenoise-refine IN OUT K: reads and repairs IN, applies K uniform 1-to-4 midpoint subdivisions
 // and writes OUT (format by extension; PLY is binary). Used to make large benchmark inputs
 // (for example armadillo x4, x16 faces). Prints one JSON line with the sizes and times.
-#include "bluenoise/errors.h"
-#include "bluenoise/mesh_io.h"
-#include "bluenoise/mesh_repair.h"
-#include "bluenoise/subdivision.h"
-
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <string>
+
+#include "bluenoise/errors.h"
+#include "bluenoise/mesh_io.h"
+#include "bluenoise/mesh_repair.h"
+#include "bluenoise/subdivision.h"
 
 namespace {
 
@@ -52,8 +52,7 @@ int run(int argc, char** argv) {
       "\"input_triangles\":%zu,\"output_vertices\":%zu,\"output_triangles\":%zu,"
       "\"load_repair_ms\":%.1f,\"subdivide_ms\":%.1f,\"write_ms\":%.1f}\n",
       in.c_str(), out.c_str(), k, repaired.mesh.positions.size(), repaired.mesh.triangles.size(),
-      sub.mesh.positions.size(), sub.mesh.triangles.size(), ms(t1 - t0), ms(t2 - t1),
-      ms(t3 - t2));
+      sub.mesh.positions.size(), sub.mesh.triangles.size(), ms(t1 - t0), ms(t2 - t1), ms(t3 - t2));
   return 0;
 }
 

@@ -2,17 +2,17 @@
 // The quality-vs-cost curve behind `subdivision = auto`: for each h_sub / R_min fraction, the
 // M_sub size, the stage times and the sample quality (relative radius, corners, feature gap).
 // Usage: bluenoise-subdivision-curve MESHES_DIR [N] [runs]
-#include "bluenoise/analysis.h"
-#include "bluenoise/mesh_io.h"
-#include "bluenoise/mesh_repair.h"
-#include "bluenoise/pipeline.h"
-#include "bluenoise/shapes.h"
-
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include "bluenoise/analysis.h"
+#include "bluenoise/mesh_io.h"
+#include "bluenoise/mesh_repair.h"
+#include "bluenoise/pipeline.h"
+#include "bluenoise/shapes.h"
 
 namespace {
 
@@ -42,12 +42,13 @@ int main(int argc, char** argv) {
   std::vector<Case> cases;
   cases.push_back({"sphere (uniform)", make_icosphere(3), FeatureMode::Uniform});
   for (const char* file : {"fandisk.obj", "socket.off"})
-    cases.push_back({file, repair_mesh(read_mesh(dir / file).mesh, file).mesh,
-                     FeatureMode::Classify});
+    cases.push_back(
+        {file, repair_mesh(read_mesh(dir / file).mesh, file).mesh, FeatureMode::Classify});
 
-  std::printf("| mesh | h_sub/R_min | M_sub V | V/N | subdivide ms | classify ms | sample ms | "
-              "count/N | rho geodesic | rho euclidean | min d/max(R) | corners hit | "
-              "max feature gap |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| mesh | h_sub/R_min | M_sub V | V/N | subdivide ms | classify ms | sample ms | "
+      "count/N | rho geodesic | rho euclidean | min d/max(R) | corners hit | "
+      "max feature gap |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Case& c : cases) {
     for (double fraction : {0.25, 0.35, 0.5, 0.7, 1.0, 1.4, 2.0}) {
       std::vector<double> sub_ms, cls_ms, smp_ms;
@@ -65,13 +66,13 @@ int main(int argc, char** argv) {
       }
       const QualityReport q =
           analyze_samples(c.mesh, last.samples.positions, &last.samples.radii, {});
-      std::printf("| %s | %.2f | %zu | %.1f | %.1f | %.1f | %.1f | %.3f | %.3f | %.3f | %.3f | "
-                  "%zu/%zu | %.2f |\n",
-                  c.name.c_str(), fraction, last.report.subdivided_vertices,
-                  double(last.report.subdivided_vertices) / double(n), median(sub_ms),
-                  median(cls_ms), median(smp_ms), double(last.samples.size()) / double(n),
-                  q.rho_geodesic, q.rho_euclidean, q.radius_ratio_min.value_or(0.0), q.corners_hit, q.corners,
-                  q.feature_gap_max);
+      std::printf(
+          "| %s | %.2f | %zu | %.1f | %.1f | %.1f | %.1f | %.3f | %.3f | %.3f | %.3f | "
+          "%zu/%zu | %.2f |\n",
+          c.name.c_str(), fraction, last.report.subdivided_vertices,
+          double(last.report.subdivided_vertices) / double(n), median(sub_ms), median(cls_ms),
+          median(smp_ms), double(last.samples.size()) / double(n), q.rho_geodesic, q.rho_euclidean,
+          q.radius_ratio_min.value_or(0.0), q.corners_hit, q.corners, q.feature_gap_max);
       std::fflush(stdout);
     }
   }

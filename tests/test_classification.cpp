@@ -1,17 +1,16 @@
 // SPDX-License-Identifier: MIT
-#include "bluenoise/classification.h"
-#include "bluenoise/mesh_topology.h"
-#include "bluenoise/shapes.h"
-#include "bluenoise/subdivision.h"
-
 #include <gtest/gtest.h>
 #include <oneapi/tbb/global_control.h>
 
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <map>
 #include <numbers>
+
+#include "bluenoise/classification.h"
+#include "bluenoise/mesh_topology.h"
+#include "bluenoise/shapes.h"
+#include "bluenoise/subdivision.h"
 
 namespace bluenoise {
 namespace {

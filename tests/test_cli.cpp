@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: MIT
 // The `bluenoise` command line as a user runs it: bytes, determinism and exit codes.
-#include "cli_runner.h"
-#include "test_support.h"
-
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "cli_runner.h"
+#include "test_support.h"
 
 namespace bluenoise::testing {
 namespace {
@@ -21,8 +21,8 @@ class Cli : public ::testing::Test {
   void TearDown() override { std::filesystem::remove_all(dir_); }
   std::string sample(const std::string& extra, const std::string& out_name) {
     const auto out = dir_ / out_name;
-    const auto r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) +
-                                 " " + extra);
+    const auto r =
+        run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) + " " + extra);
     EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
     return read_file(out);
   }
@@ -60,9 +60,9 @@ TEST_F(Cli, ReportJsonCarriesParametersCountsAndTimings) {
     EXPECT_GE(j["timings_ms"][stage].get<double>(), 0.0) << stage;
   EXPECT_GT(j["peak_rss_bytes"].get<double>(), 0.0);
   const auto& classes = j["samples"]["classes"];
-  EXPECT_EQ(classes["corner"].get<int>() + classes["sharp"].get<int>() +
-                classes["smooth"].get<int>(),
-            400);
+  EXPECT_EQ(
+      classes["corner"].get<int>() + classes["sharp"].get<int>() + classes["smooth"].get<int>(),
+      400);
 }
 
 TEST_F(Cli, ExitCodesFollowSysexits) {
@@ -78,11 +78,10 @@ TEST_F(Cli, ExitCodesFollowSysexits) {
   EXPECT_NE(r.stderr_text.find("garbage.off"), std::string::npos) << r.stderr_text;
 
   EXPECT_EQ(run_bluenoise("sample " + quoted(bracket_) + " -n 0 -o " + out).exit_code, 64);
-  EXPECT_EQ(run_bluenoise("sample " + quoted(bracket_) + " -n 10 -o " + out + " --geodesic x")
-                .exit_code,
-            64);
-  EXPECT_EQ(run_bluenoise("sample " + quoted(bracket_) + " -n 10 -o " + out + " --bogus")
-                .exit_code,
+  EXPECT_EQ(
+      run_bluenoise("sample " + quoted(bracket_) + " -n 10 -o " + out + " --geodesic x").exit_code,
+      64);
+  EXPECT_EQ(run_bluenoise("sample " + quoted(bracket_) + " -n 10 -o " + out + " --bogus").exit_code,
             64);
   EXPECT_EQ(run_bluenoise("frobnicate").exit_code, 64);
   EXPECT_EQ(run_bluenoise("sample --help").exit_code, 0);

@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: MIT
-#include "bluenoise/geodesic.h"
-#include "bluenoise/mesh_topology.h"
-#include "bluenoise/shapes.h"
-#include "bluenoise/subdivision.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
+
+#include "bluenoise/geodesic.h"
+#include "bluenoise/mesh_topology.h"
+#include "bluenoise/shapes.h"
+#include "bluenoise/subdivision.h"
 
 namespace bluenoise {
 namespace {

@@ -1,15 +1,15 @@
 // SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <queue>
+
 #include "bluenoise/classification.h"
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_topology.h"
 #include "bluenoise/sampling.h"
 #include "bluenoise/shapes.h"
 #include "bluenoise/subdivision.h"
-
-#include <gtest/gtest.h>
-
-#include <functional>
-#include <queue>
 
 namespace bluenoise {
 namespace {
@@ -37,7 +37,8 @@ SampledShape make_setup(const std::string& shape, std::size_t n, bool features =
 std::vector<double> reference_dijkstra(const TriangleMesh& m, Index source, double radius) {
   std::vector<std::vector<Index>> nbr(m.positions.size());
   for (const auto& t : m.triangles)
-    for (int i = 0; i < 3; ++i) nbr[t[i]].push_back(t[(i + 1) % 3]), nbr[t[(i + 1) % 3]].push_back(t[i]);
+    for (int i = 0; i < 3; ++i)
+      nbr[t[i]].push_back(t[(i + 1) % 3]), nbr[t[(i + 1) % 3]].push_back(t[i]);
   std::vector<double> d(m.positions.size(), 1e300);
   using E = std::pair<double, Index>;
   std::priority_queue<E, std::vector<E>, std::greater<>> q;
@@ -75,7 +76,9 @@ TEST(Sampling, ConflictRuleAndMaximalityHoldUnderIndependentDijkstra) {
   for (Index a : r.vertices) {
     const auto d = reference_dijkstra(s.sub, a, r_max * 1.01);
     for (Index b : r.vertices)
-      if (b != a) ASSERT_GE(d[b] * (1 + 1e-12), std::max(radii[a], radii[b]));
+      if (b != a) {
+        ASSERT_GE(d[b] * (1 + 1e-12), std::max(radii[a], radii[b]));
+      }
     for (std::size_t v = 0; v < d.size(); ++v)
       if (d[v] < std::max(radii[a], radii[v])) blocked[v] = 1;
   }
@@ -120,16 +123,17 @@ TEST(Sampling, ExactModeKeepsTheConflictRuleAtTheReportedRadii) {
   for (Index a : r.vertices) {
     ASSERT_TRUE(search.grow(a, r_max));
     for (const auto& [b, d] : search.visited())
-      if (b != a && radius_of[b] > 0.0)
+      if (b != a && radius_of[b] > 0.0) {
         EXPECT_GE(d, 0.98 * std::max(radius_of[a], radius_of[b])) << a << " " << b;
+      }
   }
 }
 
 TEST(Sampling, CubeCornersAreSamplesExactly) {
   const SampledShape s = make_setup("cube", 500);
   for (std::uint64_t seed : {0u, 1u, 2u}) {
-    const SamplingResult r = sample_surface(s.sub, s.adjacency, s.classification,
-                                            {.target_samples = 500, .seed = seed});
+    const SamplingResult r =
+        sample_surface(s.sub, s.adjacency, s.classification, {.target_samples = 500, .seed = seed});
     EXPECT_EQ(r.counts[0], 8u);
     std::size_t corners_hit = 0;
     for (const Vec3& p : r.samples.positions)
@@ -198,9 +202,9 @@ TEST(Sampling, ExactModeGivesExactlyN) {
 
 TEST(Sampling, ExactModeRefusesMoreSamplesThanVertices) {
   const SampledShape s = make_setup("cube", 10);
-  EXPECT_THROW((void)sample_surface(s.sub, s.adjacency, s.classification,
-                                    {.target_samples = s.sub.positions.size() + 1,
-                                     .count = CountMode::Exact}),
+  EXPECT_THROW((void)sample_surface(
+                   s.sub, s.adjacency, s.classification,
+                   {.target_samples = s.sub.positions.size() + 1, .count = CountMode::Exact}),
                Error);
 }
 

@@ -1,14 +1,14 @@
 // SPDX-License-Identifier: MIT
 // The real meshes of ../shared/meshes: every file samples or fails cleanly; the paper's three
 // meshes meet the count targets.
-#include "bluenoise/pipeline.h"
-#include "cli_runner.h"
-#include "test_support.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <set>
+
+#include "bluenoise/pipeline.h"
+#include "cli_runner.h"
+#include "test_support.h"
 
 namespace bluenoise::testing {
 namespace {

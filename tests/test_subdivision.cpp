@@ -1,15 +1,14 @@
 // SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <map>
+#include <utility>
+
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh.h"
 #include "bluenoise/shapes.h"
 #include "bluenoise/subdivision.h"
-
-#include <gtest/gtest.h>
-
-#include <Eigen/Geometry>
-
-#include <map>
-#include <utility>
 
 namespace bluenoise {
 namespace {
@@ -108,10 +107,10 @@ TEST(Subdivision, AutoIsDeterministic) {
 
 TEST(Subdivision, RefusesToExceedTheVertexLimit) {
   const TriangleMesh cube = make_cube();
-  EXPECT_THROW((void)subdivide_midpoint(cube, {.mode = SubdivisionMode::Auto,
-                                               .max_edge_length = 1e-3,
-                                               .max_vertices = 10'000}),
-               Error);
+  EXPECT_THROW(
+      (void)subdivide_midpoint(
+          cube, {.mode = SubdivisionMode::Auto, .max_edge_length = 1e-3, .max_vertices = 10'000}),
+      Error);
   EXPECT_THROW(
       (void)subdivide_midpoint(cube, {.mode = SubdivisionMode::Auto, .max_edge_length = 0.0}),
       Error);

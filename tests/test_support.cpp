@@ -18,12 +18,10 @@ std::filesystem::path shared_mesh(const std::string& file) { return shared_mesh_
 std::filesystem::path bluenoise_binary() {
   const char* env = std::getenv("BLUENOISE_BIN");
   return env != nullptr && *env != '\0' ? std::filesystem::path(env)
-                                          : std::filesystem::path(BLUENOISE_BIN_DEFAULT);
+                                        : std::filesystem::path(BLUENOISE_BIN_DEFAULT);
 }
 
 }  // namespace bluenoise::testing
-
-#include "cli_runner.h"
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -31,6 +29,8 @@ std::filesystem::path bluenoise_binary() {
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+
+#include "cli_runner.h"
 
 namespace bluenoise::testing {
 

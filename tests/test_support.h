@@ -17,9 +17,9 @@ std::filesystem::path bluenoise_binary();
 }  // namespace bluenoise::testing
 
 /// Skips the current test with a clear message when ../shared/meshes is absent.
-#define BLUENOISE_REQUIRE_SHARED_MESHES()                                                   \
-  do {                                                                                      \
-    if (::bluenoise::testing::shared_mesh_dir().empty())                                    \
-      GTEST_SKIP() << "shared meshes folder absent (expected ../shared/meshes beside the "  \
-                      "source tree or $BLUENOISE_MESHES): test needs the real meshes";      \
+#define BLUENOISE_REQUIRE_SHARED_MESHES()                                                  \
+  do {                                                                                     \
+    if (::bluenoise::testing::shared_mesh_dir().empty())                                   \
+      GTEST_SKIP() << "shared meshes folder absent (expected ../shared/meshes beside the " \
+                      "source tree or $BLUENOISE_MESHES): test needs the real meshes";     \
   } while (0)

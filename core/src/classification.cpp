@@ -1,17 +1,17 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/classification.h"
 
-#include "bluenoise/errors.h"
-#include "bluenoise/subdivision.h"
-
-#include <Eigen/Eigenvalues>
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/enumerable_thread_specific.h>
 #include <oneapi/tbb/parallel_for.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <unordered_set>
+
+#include "bluenoise/errors.h"
+#include "bluenoise/subdivision.h"
 
 namespace bluenoise {
 namespace {
@@ -130,11 +130,7 @@ class Neighbourhood {
  public:
   Neighbourhood(const TriangleMesh& mesh, const VertexAdjacency& adjacency, const FaceData& faces,
                 double sigma)
-      : mesh_(mesh),
-        adjacency_(adjacency),
-        faces_(faces),
-        sigma_(sigma),
-        scratch_([&] {
+      : mesh_(mesh), adjacency_(adjacency), faces_(faces), sigma_(sigma), scratch_([&] {
           Scratch s;
           s.vertex_stamp.assign(mesh.positions.size(), 0);
           s.face_stamp.assign(mesh.triangles.size(), 0);
@@ -206,11 +202,13 @@ std::vector<Eigen::Matrix3d> vote_tensors(const TriangleMesh& vote_mesh,
       Eigen::Matrix3d& tensor = tensors[v];
       if (!near_bend(p)) {
         const auto around = adjacency.triangles(v);
-        if (!around.empty()) tensor = faces.normals[around[0]] * faces.normals[around[0]].transpose();
+        if (!around.empty())
+          tensor = faces.normals[around[0]] * faces.normals[around[0]].transpose();
         continue;
       }
       for (Index f : neighbourhood.gather(v).faces) {
-        const double w = faces.areas[f] * std::exp(-(p - faces.centroids[f]).norm() / (sigma / 3.0));
+        const double w =
+            faces.areas[f] * std::exp(-(p - faces.centroids[f]).norm() / (sigma / 3.0));
         tensor += w * faces.normals[f] * faces.normals[f].transpose();
       }
       const double trace = tensor.trace();
@@ -289,8 +287,8 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
       mesh, {.mode = SubdivisionMode::Auto, .max_edge_length = kVoteEdgeFraction * sigma});
   const VertexAdjacency vote_adjacency(vote.mesh);
   Classification c = classify_vertices(
-      mesh, adjacency, vote_tensors(vote.mesh, vote_adjacency, mesh.positions.size(), sigma),
-      sigma, options);
+      mesh, adjacency, vote_tensors(vote.mesh, vote_adjacency, mesh.positions.size(), sigma), sigma,
+      options);
   c.vote_vertices = vote.mesh.positions.size();
   return c;
 }

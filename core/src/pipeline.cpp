@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/pipeline.h"
 
-#include "bluenoise/errors.h"
-#include "bluenoise/mesh_topology.h"
-
 #include <sys/resource.h>
 
 #include <chrono>
+
+#include "bluenoise/errors.h"
+#include "bluenoise/mesh_topology.h"
 
 namespace bluenoise {
 namespace {
@@ -45,8 +45,8 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requ
                                  .levels = options.subdivision_levels,
                                  .max_vertices = options.max_subdivided_vertices};
   if (options.subdivision == SubdivisionMode::Auto) {
-    const double r_min = minimum_radius(report.area, options.sampling.target_samples,
-                                        options.sampling.alpha);
+    const double r_min =
+        minimum_radius(report.area, options.sampling.target_samples, options.sampling.alpha);
     sub_options.max_edge_length = options.auto_edge_fraction * r_min;
     report.h_sub = sub_options.max_edge_length;
   }
@@ -61,9 +61,9 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requ
                           sub_options.max_edge_length < h_vote;
   SubdividedMesh vote;
   if (vote_first) {
-    vote = subdivide_midpoint(
-        mesh, {.mode = SubdivisionMode::Auto, .max_edge_length = h_vote,
-               .max_vertices = options.max_subdivided_vertices});
+    vote = subdivide_midpoint(mesh, {.mode = SubdivisionMode::Auto,
+                                     .max_edge_length = h_vote,
+                                     .max_vertices = options.max_subdivided_vertices});
   }
   const SubdividedMesh sub = subdivide_midpoint(vote_first ? vote.mesh : mesh, sub_options);
   report.subdivided_vertices = sub.mesh.positions.size();
@@ -137,18 +137,25 @@ const char* to_string(CountMode c) { return c == CountMode::Exact ? "exact" : "a
 const char* to_string(FeatureMode f) { return f == FeatureMode::Classify ? "classify" : "uniform"; }
 const char* to_string(VertexClass c) {
   switch (c) {
-    case VertexClass::Corner: return "corner";
-    case VertexClass::Sharp: return "sharp";
-    case VertexClass::Smooth: return "smooth";
+    case VertexClass::Corner:
+      return "corner";
+    case VertexClass::Sharp:
+      return "sharp";
+    case VertexClass::Smooth:
+      return "smooth";
   }
   return "smooth";
 }
 const char* to_string(MeshFormat f) {
   switch (f) {
-    case MeshFormat::Off: return "off";
-    case MeshFormat::Obj: return "obj";
-    case MeshFormat::Ply: return "ply";
-    case MeshFormat::Stl: return "stl";
+    case MeshFormat::Off:
+      return "off";
+    case MeshFormat::Obj:
+      return "obj";
+    case MeshFormat::Ply:
+      return "ply";
+    case MeshFormat::Stl:
+      return "stl";
   }
   return "off";
 }

@@ -1,14 +1,13 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/sampling.h"
 
-#include "bluenoise/errors.h"
-
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
+
+#include "bluenoise/errors.h"
 
 namespace bluenoise {
 namespace {
@@ -112,9 +111,8 @@ std::vector<double> scaled_radii(const std::vector<double>& radii, const std::ve
 /// conflict radius. A multi-source distance field gives the upper bound d(v, S) / R(v); the
 /// heap holds upper bounds, and the top vertex's exact key is computed by one local search
 /// before it is accepted (lazy greedy). Returns the smallest key used.
-double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii,
-                       std::size_t target, std::vector<Index>& samples,
-                       std::vector<std::uint8_t>& taken) {
+double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii, std::size_t target,
+                       std::vector<Index>& samples, std::vector<std::uint8_t>& taken) {
   const double r_max = *std::max_element(radii.begin(), radii.end());
   std::vector<double> field(radii.size(), GeodesicSearch::kInfinity);
   search.relax_field(samples, field);
@@ -192,8 +190,7 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
   if (!(options.alpha > 0.0)) throw Error(ErrorCode::Usage, "alpha must be positive");
   if (options.count == CountMode::Exact && target > n_vertices)
     throw Error(ErrorCode::Usage, "exact mode asks for " + std::to_string(target) +
-                                      " samples but M_sub has only " +
-                                      std::to_string(n_vertices) +
+                                      " samples but M_sub has only " + std::to_string(n_vertices) +
                                       " vertices; use a finer --subdivision");
   SamplingResult result;
   result.r_min = minimum_radius(surface_area(mesh), target, options.alpha);
@@ -212,8 +209,8 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
   result.passes = 1;
   if (options.count == CountMode::Exact) {
     while (pass.samples.size() > target) {
-      scale *= 1.02 * std::sqrt(static_cast<double>(pass.samples.size()) /
-                                static_cast<double>(target));
+      scale *=
+          1.02 * std::sqrt(static_cast<double>(pass.samples.size()) / static_cast<double>(target));
       pass = throw_darts(search, order, scaled_radii(radii, gaps, scale), taken);
       result.trials += pass.trials;
       ++result.passes;

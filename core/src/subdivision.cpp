@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/subdivision.h"
 
-#include "bluenoise/errors.h"
-
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <string>
 #include <utility>
+
+#include "bluenoise/errors.h"
 
 namespace bluenoise {
 namespace {
@@ -108,16 +108,16 @@ class EdgeSplitter {
     corners_.insert(corners_.end(), {m, b, c});
     twins_.insert(twins_.end(), {kNoTwin, kNoTwin, kNoTwin});
     const std::int64_t bc_twin = twins_[hb];
-    corners_[hb] = m;  // t is now (a, m, c): hb runs m->c
+    corners_[hb] = m;                 // t is now (a, m, c): hb runs m->c
     twins_[3 * t_new + 1] = bc_twin;  // b->c moved to the new triangle
-    if (bc_twin != kNoTwin) twins_[static_cast<std::size_t>(bc_twin)] =
-        static_cast<std::int64_t>(3 * t_new + 1);
+    if (bc_twin != kNoTwin)
+      twins_[static_cast<std::size_t>(bc_twin)] = static_cast<std::int64_t>(3 * t_new + 1);
     link(hb, 3 * t_new + 2);  // m->c | c->m
     twins_[h] = kNoTwin;
-    touched(h);               // a->m
-    touched(hb);              // m->c
-    touched(3 * t_new);       // m->b
-    touched(3 * t_new + 1);   // b->c (moved)
+    touched(h);              // a->m
+    touched(hb);             // m->c
+    touched(3 * t_new);      // m->b
+    touched(3 * t_new + 1);  // b->c (moved)
     (void)t;
     return t_new;
   }

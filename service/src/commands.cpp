@@ -1,17 +1,11 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/service/commands.h"
 
-#include "bluenoise/errors.h"
-#include "bluenoise/mesh_io.h"
-#include "bluenoise/pipeline.h"
-#include "bluenoise/service/report_json.h"
-#include "bluenoise/shapes.h"
-
-#include <CLI/CLI.hpp>
 #include <oneapi/tbb/global_control.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <CLI/CLI.hpp>
 #include <charconv>
 #include <chrono>
 #include <fstream>
@@ -19,6 +13,12 @@
 #include <new>
 #include <optional>
 #include <string>
+
+#include "bluenoise/errors.h"
+#include "bluenoise/mesh_io.h"
+#include "bluenoise/pipeline.h"
+#include "bluenoise/service/report_json.h"
+#include "bluenoise/shapes.h"
 
 namespace bluenoise {
 namespace {
@@ -47,8 +47,8 @@ void parse_subdivision(const std::string& text, PipelineOptions& options) {
   int levels = -1;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), levels);
   if (ec != std::errc{} || end != text.data() + text.size() || levels < 0 || levels > 12)
-    throw Error(ErrorCode::Usage, "--subdivision must be 'auto' or an integer 0..12, not '" +
-                                      text + "'");
+    throw Error(ErrorCode::Usage,
+                "--subdivision must be 'auto' or an integer 0..12, not '" + text + "'");
   options.subdivision = SubdivisionMode::Uniform;
   options.subdivision_levels = levels;
 }
@@ -79,10 +79,11 @@ int run_sample(const SampleArgs& args) {
   PipelineResult result = sample_file(args.input, options);
   SamplingReport& report = result.report;
   const auto& t = report.timings;
-  spdlog::info("{}: {} vertices, {} triangles -> M_sub {} vertices (load {:.1f} ms, repair {:.1f} "
-               "ms, subdivide {:.1f} ms)",
-               args.input, report.input_vertices, report.input_triangles,
-               report.subdivided_vertices, t.load, t.repair, t.subdivide);
+  spdlog::info(
+      "{}: {} vertices, {} triangles -> M_sub {} vertices (load {:.1f} ms, repair {:.1f} "
+      "ms, subdivide {:.1f} ms)",
+      args.input, report.input_vertices, report.input_triangles, report.subdivided_vertices, t.load,
+      t.repair, t.subdivide);
   spdlog::info("classified {} corner / {} sharp / {} smooth vertices in {:.1f} ms",
                report.vertex_classes[0], report.vertex_classes[1], report.vertex_classes[2],
                t.classify);
@@ -133,8 +134,9 @@ int run_command_line(int argc, char** argv) {
   sample_cmd->add_option("--geodesic", sample.geodesic, "Geodesic distance")
       ->check(CLI::IsMember({"dijkstra", "fmm"}));
   sample_cmd->add_option("--subdivision", sample.subdivision, "auto or K uniform 1-to-4 splits");
-  sample_cmd->add_option("--alpha", sample.alpha,
-                         "Radius factor alpha (default 0.77, 0.72 with --uniform; paper 0.65)")
+  sample_cmd
+      ->add_option("--alpha", sample.alpha,
+                   "Radius factor alpha (default 0.77, 0.72 with --uniform; paper 0.65)")
       ->check(CLI::Range(1e-3, 10.0));
   sample_cmd->add_option("--threads", sample.threads, "oneTBB threads (0: all cores)")
       ->check(CLI::Range(0, 1024));
@@ -144,8 +146,7 @@ int run_command_line(int argc, char** argv) {
   CLI::App* generate_cmd =
       app.add_subcommand("generate", "Write a generated test shape (cube, sphere, ...)");
   generate_cmd->add_option("shape", shape, "Shape name")->required();
-  generate_cmd->add_option("-o,--output", shape_out, "Output mesh (.ply, .obj, .off)")
-      ->required();
+  generate_cmd->add_option("-o,--output", shape_out, "Output mesh (.ply, .obj, .off)")->required();
 
   try {
     app.parse(argc, argv);

@@ -15,7 +15,8 @@ nlohmann::json report_to_json(const SamplingReport& r) {
   const RepairReport& rep = r.repair;
   nlohmann::json subdivision =
       o.subdivision == SubdivisionMode::Auto
-          ? nlohmann::json{{"mode", "auto"}, {"edge_fraction", o.auto_edge_fraction},
+          ? nlohmann::json{{"mode", "auto"},
+                           {"edge_fraction", o.auto_edge_fraction},
                            {"h_sub", r.h_sub}}
           : nlohmann::json{{"mode", "uniform"}, {"levels", o.subdivision_levels}};
   return {
@@ -53,8 +54,8 @@ nlohmann::json report_to_json(const SamplingReport& r) {
         {"geodesic", to_string(o.sampling.geodesic)},
         {"subdivision", subdivision},
         {"alpha", o.sampling.alpha},
-        {"c", {{"corner", o.sampling.c[0]}, {"sharp", o.sampling.c[1]},
-               {"smooth", o.sampling.c[2]}}},
+        {"c",
+         {{"corner", o.sampling.c[0]}, {"sharp", o.sampling.c[1]}, {"smooth", o.sampling.c[2]}}},
         {"r_min", r.r_min},
         {"sigma", r.sigma},
         {"sharp_threshold", o.classification.sharp_threshold},

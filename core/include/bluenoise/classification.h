@@ -2,12 +2,12 @@
 // Vertex classification by normal tensor voting (paper step 2, SPEC 2.3; Kim, Choi & Lee 2009).
 #pragma once
 
-#include "bluenoise/mesh.h"
-#include "bluenoise/mesh_topology.h"
-
 #include <array>
 #include <cstddef>
 #include <vector>
+
+#include "bluenoise/mesh.h"
+#include "bluenoise/mesh_topology.h"
 
 namespace bluenoise {
 
@@ -31,7 +31,7 @@ struct Classification {
   std::vector<VertexClass> classes;
   /// Normalised eigenvalues (lambda1 >= lambda2 >= lambda3, sum 1) of each vertex's tensor.
   std::vector<std::array<double, 3>> eigenvalues;
-  double sigma = 0.0;  ///< the sigma actually used
+  double sigma = 0.0;                   ///< the sigma actually used
   std::array<std::size_t, 3> counts{};  ///< vertices per class (corner, sharp, smooth)
   std::size_t vote_vertices = 0;        ///< size of the vote mesh the tensors were integrated on
 };

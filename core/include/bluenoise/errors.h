@@ -8,13 +8,13 @@
 namespace bluenoise {
 
 enum class ErrorCode {
-  Usage = 64,              ///< EX_USAGE: bad command line or option value
-  InvalidInput = 65,       ///< EX_DATAERR: corrupt mesh, bad job, nothing to sample
-  InputMissing = 66,       ///< EX_NOINPUT: file does not exist / cannot be opened
-  Internal = 70,           ///< EX_SOFTWARE: a bug
-  CannotCreateOutput = 73, ///< EX_CANTCREAT
-  Io = 74,                 ///< EX_IOERR: read/write failure
-  Temporary = 75,          ///< EX_TEMPFAIL: e.g. disk full, retry later
+  Usage = 64,               ///< EX_USAGE: bad command line or option value
+  InvalidInput = 65,        ///< EX_DATAERR: corrupt mesh, bad job, nothing to sample
+  InputMissing = 66,        ///< EX_NOINPUT: file does not exist / cannot be opened
+  Internal = 70,            ///< EX_SOFTWARE: a bug
+  CannotCreateOutput = 73,  ///< EX_CANTCREAT
+  Io = 74,                  ///< EX_IOERR: read/write failure
+  Temporary = 75,           ///< EX_TEMPFAIL: e.g. disk full, retry later
 };
 
 /// Base of every error the core throws on purpose. what() is a complete sentence for a user,

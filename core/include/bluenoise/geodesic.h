@@ -3,13 +3,13 @@
 // triangles, both label-setting with early stopping (SPEC 2.5).
 #pragma once
 
-#include "bluenoise/mesh.h"
-#include "bluenoise/mesh_topology.h"
-
 #include <cstdint>
 #include <limits>
 #include <span>
 #include <vector>
+
+#include "bluenoise/mesh.h"
+#include "bluenoise/mesh_topology.h"
 
 namespace bluenoise {
 

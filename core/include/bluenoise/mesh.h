@@ -4,7 +4,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>  // cross products
-
 #include <array>
 #include <cstdint>
 #include <vector>

@@ -3,11 +3,11 @@
 // (ASCII and binary): no shared reader objects, so calls are thread-safe (SPEC 2.1).
 #pragma once
 
-#include "bluenoise/mesh.h"
-
 #include <cstddef>
 #include <filesystem>
 #include <string>
+
+#include "bluenoise/mesh.h"
 
 namespace bluenoise {
 

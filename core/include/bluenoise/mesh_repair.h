@@ -2,10 +2,10 @@
 // Validation and repair of input meshes (SPEC 2.1). Every repair is counted.
 #pragma once
 
-#include "bluenoise/mesh.h"
-
 #include <cstddef>
 #include <string>
+
+#include "bluenoise/mesh.h"
 
 namespace bluenoise {
 
@@ -20,14 +20,14 @@ struct RepairOptions {
 struct RepairReport {
   std::size_t input_vertices = 0;
   std::size_t input_triangles = 0;
-  std::size_t welded_vertices = 0;          ///< merged into another vertex at the same position
-  std::size_t degenerate_triangles = 0;     ///< repeated index or (near) zero area: dropped
-  std::size_t duplicate_triangles = 0;      ///< same vertex set as an earlier triangle: dropped
+  std::size_t welded_vertices = 0;             ///< merged into another vertex at the same position
+  std::size_t degenerate_triangles = 0;        ///< repeated index or (near) zero area: dropped
+  std::size_t duplicate_triangles = 0;         ///< same vertex set as an earlier triangle: dropped
   std::size_t nonmanifold_edge_triangles = 0;  ///< dropped so that every edge has <= 2 faces
   std::size_t nonmanifold_vertices_split = 0;  ///< extra copies made for vertices with several fans
-  std::size_t flipped_triangles = 0;        ///< re-oriented to agree with their neighbours
-  std::size_t unreferenced_vertices = 0;    ///< dropped
-  std::size_t components = 0;               ///< connected components kept (all are sampled)
+  std::size_t flipped_triangles = 0;           ///< re-oriented to agree with their neighbours
+  std::size_t unreferenced_vertices = 0;       ///< dropped
+  std::size_t components = 0;                  ///< connected components kept (all are sampled)
   std::size_t output_vertices = 0;
   std::size_t output_triangles = 0;
 };

@@ -2,12 +2,12 @@
 // Compressed (CSR) vertex adjacency of a triangle mesh, shared by classification and geodesics.
 #pragma once
 
-#include "bluenoise/mesh.h"
-
 #include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
+
+#include "bluenoise/mesh.h"
 
 namespace bluenoise {
 
@@ -22,8 +22,7 @@ class VertexAdjacency {
     return {neighbors_.data() + vertex_offsets_[v], neighbors_.data() + vertex_offsets_[v + 1]};
   }
   [[nodiscard]] std::span<const Index> triangles(Index v) const {
-    return {triangles_.data() + triangle_offsets_[v],
-            triangles_.data() + triangle_offsets_[v + 1]};
+    return {triangles_.data() + triangle_offsets_[v], triangles_.data() + triangle_offsets_[v + 1]};
   }
   /// Opposite edges (j, k) of the triangles around v, parallel to triangles(v).
   [[nodiscard]] std::span<const std::array<Index, 2>> opposite_edges(Index v) const {

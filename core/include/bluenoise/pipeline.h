@@ -3,17 +3,17 @@
 // was done and how long each stage took. Used by `bluenoise sample` and by the service.
 #pragma once
 
+#include <array>
+#include <cstddef>
+#include <filesystem>
+#include <string>
+
 #include "bluenoise/classification.h"
 #include "bluenoise/mesh.h"
 #include "bluenoise/mesh_io.h"
 #include "bluenoise/mesh_repair.h"
 #include "bluenoise/sampling.h"
 #include "bluenoise/subdivision.h"
-
-#include <array>
-#include <cstddef>
-#include <filesystem>
-#include <string>
 
 namespace bluenoise {
 
@@ -32,7 +32,7 @@ struct PipelineOptions {
   SamplingOptions sampling{.alpha = 0.0};
   FeatureMode features = FeatureMode::Classify;
   SubdivisionMode subdivision = SubdivisionMode::Auto;
-  int subdivision_levels = 1;                  ///< for SubdivisionMode::Uniform
+  int subdivision_levels = 1;  ///< for SubdivisionMode::Uniform
   double auto_edge_fraction = kAutoEdgeFraction;
   std::size_t max_subdivided_vertices = 40'000'000;
   ClassificationOptions classification;
@@ -41,8 +41,7 @@ struct PipelineOptions {
 
 /// Wall-clock milliseconds per stage (SPEC 3); stages a run did not do stay 0.
 struct StageTimings {
-  double load = 0, repair = 0, subdivide = 0, classify = 0, sample = 0, triangulate = 0,
-         write = 0;
+  double load = 0, repair = 0, subdivide = 0, classify = 0, sample = 0, triangulate = 0, write = 0;
   [[nodiscard]] double total() const {
     return load + repair + subdivide + classify + sample + triangulate + write;
   }
@@ -64,7 +63,7 @@ struct SamplingReport {
   std::size_t subdivided_vertices = 0;
   std::size_t subdivided_triangles = 0;
   double subdivided_longest_edge = 0.0;
-  double h_sub = 0.0;  ///< auto: target longest edge; uniform: 0
+  double h_sub = 0.0;             ///< auto: target longest edge; uniform: 0
   std::size_t vote_vertices = 0;  ///< vertices of the mesh the normal tensors were integrated on
   // Parameters actually used
   PipelineOptions options;

@@ -3,15 +3,15 @@
 // M_sub (paper step 3), with an exact-count mode (SPEC 2.4 - 2.6).
 #pragma once
 
-#include "bluenoise/classification.h"
-#include "bluenoise/geodesic.h"
-#include "bluenoise/mesh.h"
-#include "bluenoise/mesh_topology.h"
-
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
+
+#include "bluenoise/classification.h"
+#include "bluenoise/geodesic.h"
+#include "bluenoise/mesh.h"
+#include "bluenoise/mesh_topology.h"
 
 namespace bluenoise {
 
@@ -53,8 +53,8 @@ struct SamplingResult {
 [[nodiscard]] double minimum_radius(double area, std::size_t n, double alpha);
 
 /// R(v) = R_min (exp(C_max lambda2) + exp(C_min lambda3)), C by the vertex class.
-[[nodiscard]] std::vector<double> vertex_radii(const Classification& classification,
-                                               double r_min, const SamplingOptions& options);
+[[nodiscard]] std::vector<double> vertex_radii(const Classification& classification, double r_min,
+                                               const SamplingOptions& options);
 
 /// Dart throwing on the vertices of `mesh` (M_sub): corners, then sharp, then smooth vertices,
 /// each class in a random order drawn from the seed. Two samples s, t are at least

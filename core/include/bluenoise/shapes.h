@@ -3,10 +3,10 @@
 // Every shape is closed, edge- and vertex-manifold and oriented outward (positive volume).
 #pragma once
 
-#include "bluenoise/mesh.h"
-
 #include <string>
 #include <vector>
+
+#include "bluenoise/mesh.h"
 
 namespace bluenoise {
 

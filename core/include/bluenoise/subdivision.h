@@ -3,11 +3,11 @@
 // so they lie exactly on the input's edges and faces: feature geometry is preserved.
 #pragma once
 
-#include "bluenoise/mesh.h"
-
 #include <array>
 #include <cstddef>
 #include <vector>
+
+#include "bluenoise/mesh.h"
 
 namespace bluenoise {
 
@@ -18,18 +18,18 @@ enum class SubdivisionMode {
 
 struct SubdivisionOptions {
   SubdivisionMode mode = SubdivisionMode::Auto;
-  int levels = 1;                  ///< Uniform only, >= 0
-  double max_edge_length = 0.0;    ///< Auto only, > 0 (h_sub, mesh units)
+  int levels = 1;                         ///< Uniform only, >= 0
+  double max_edge_length = 0.0;           ///< Auto only, > 0 (h_sub, mesh units)
   std::size_t max_vertices = 40'000'000;  ///< refuse to build a larger M_sub (Error Usage)
 };
 
 struct SubdividedMesh {
-  TriangleMesh mesh;         ///< M_sub; its first vertices are the input's, in the same order
+  TriangleMesh mesh;  ///< M_sub; its first vertices are the input's, in the same order
   /// For each new vertex (index input_vertices + i): the edge (a, b) whose midpoint it is.
   std::vector<std::array<Index, 2>> parents;
   std::size_t input_vertices = 0;
-  double longest_edge = 0.0; ///< the longest edge of M_sub
-  int levels = 0;            ///< uniform levels applied (0 for Auto)
+  double longest_edge = 0.0;  ///< the longest edge of M_sub
+  int levels = 0;             ///< uniform levels applied (0 for Auto)
 };
 
 /// Builds M_sub. Preconditions: `mesh` is edge-manifold (after repair_mesh()).

@@ -2,9 +2,9 @@
 // The report JSON of SPEC 3: the one place a SamplingReport becomes JSON.
 #pragma once
 
-#include "bluenoise/pipeline.h"
-
 #include <nlohmann/json.hpp>
+
+#include "bluenoise/pipeline.h"
 
 namespace bluenoise {
 
