@@ -200,6 +200,16 @@ TEST(Sampling, ExactModeGivesExactlyN) {
   }
 }
 
+TEST(Sampling, ExactModeWithFewerSamplesThanCorners) {
+  // 8 corners, N = 5: the corners cannot all be kept, and the count is still exact.
+  const SampledShape s = make_setup("cube", 5);
+  for (std::uint64_t seed : {0u, 1u, 2u}) {
+    const auto r = sample_surface(s.sub, s.adjacency, s.classification,
+                                  {.target_samples = 5, .seed = seed, .count = CountMode::Exact});
+    EXPECT_EQ(r.samples.size(), 5u) << "seed " << seed;
+  }
+}
+
 TEST(Sampling, ExactModeRefusesMoreSamplesThanVertices) {
   const SampledShape s = make_setup("cube", 10);
   EXPECT_THROW((void)sample_surface(

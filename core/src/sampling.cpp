@@ -108,19 +108,22 @@ std::vector<double> scaled_radii(const std::vector<double>& radii, const std::ve
 
 /// Farthest-point insertion until `target` samples: each step adds the vertex v with the largest
 /// key(v) = min over samples s of d(v, s) / max(R(v), R(s)), the distance relative to the
-/// conflict radius. A multi-source distance field gives the upper bound d(v, S) / R(v); the
-/// heap holds upper bounds, and the top vertex's exact key is computed by one local search
-/// before it is accepted (lazy greedy). Returns the smallest key used.
+/// conflict radius. A multi-source distance field with its Voronoi owners o(v) gives the upper
+/// bound d(v, o(v)) / max(R(v), R(o(v))); the heap holds upper bounds, and the top vertex's
+/// exact key is computed by one local search before it is accepted (lazy greedy). Returns the
+/// smallest key used.
 double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii, std::size_t target,
                        std::vector<Index>& samples, std::vector<std::uint8_t>& taken) {
   const double r_max = *std::max_element(radii.begin(), radii.end());
   std::vector<double> field(radii.size(), GeodesicSearch::kInfinity);
-  search.relax_field(samples, field);
+  std::vector<Index> owner(radii.size(), 0);
+  search.relax_field(samples, field, &owner);
+  auto upper_bound = [&](Index v) { return field[v] / std::max(radii[v], radii[owner[v]]); };
   using Entry = std::pair<double, Index>;
   std::vector<Entry> heap;
   heap.reserve(radii.size());
   for (std::size_t v = 0; v < radii.size(); ++v)
-    if (!taken[v]) heap.emplace_back(field[v] / radii[v], static_cast<Index>(v));
+    if (!taken[v]) heap.emplace_back(upper_bound(static_cast<Index>(v)), static_cast<Index>(v));
   std::make_heap(heap.begin(), heap.end());
   auto push = [&](double key, Index v) {
     heap.emplace_back(key, v);
@@ -132,7 +135,7 @@ double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii,
     const auto [bound, v] = heap.back();
     heap.pop_back();
     if (taken[v]) continue;
-    if (const double now = field[v] / radii[v]; now < bound) {  // the field dropped since
+    if (const double now = upper_bound(v); now < bound) {  // the field dropped since
       push(now, v);
       continue;
     }
@@ -149,7 +152,7 @@ double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii,
     taken[v] = 1;
     samples.push_back(v);
     const Index source[] = {v};
-    search.relax_field(source, field);
+    search.relax_field(source, field, &owner);
   }
   return smallest;
 }
@@ -201,14 +204,23 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
 
   // Exact mode starts ~4% above the calibrated radius so one pass lands a little under N,
   // then fills the largest gaps. A pass that still overshoots is redone at a larger radius.
-  double scale = options.count == CountMode::Exact ? 1.04 : 1.0;
-  const std::vector<double> gaps =
+  // When N is smaller than the number of corners, the corners cannot all be kept: they then
+  // compete under the ordinary conflict rule (no cap).
+  const bool exact = options.count == CountMode::Exact;
+  double scale = exact ? 1.04 : 1.0;
+  std::vector<double> gaps =
       corner_gaps(search, classification, 2.0 * *std::max_element(radii.begin(), radii.end()));
+  if (exact && classification.counts[0] >= target)
+    std::fill(gaps.begin(), gaps.end(), GeodesicSearch::kInfinity);
   Pass pass = throw_darts(search, order, scaled_radii(radii, gaps, scale), taken);
   result.trials = pass.trials;
   result.passes = 1;
-  if (options.count == CountMode::Exact) {
+  if (exact) {
     while (pass.samples.size() > target) {
+      if (result.passes == 64)
+        throw Error(ErrorCode::Internal,
+                    "exact mode did not converge to " + std::to_string(target) + " samples");
+      if (result.passes == 8) std::fill(gaps.begin(), gaps.end(), GeodesicSearch::kInfinity);
       scale *=
           1.02 * std::sqrt(static_cast<double>(pass.samples.size()) / static_cast<double>(target));
       pass = throw_darts(search, order, scaled_radii(radii, gaps, scale), taken);

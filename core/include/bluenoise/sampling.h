@@ -60,7 +60,8 @@ struct SamplingResult {
 /// each class in a random order drawn from the seed. Two samples s, t are at least
 /// max(R(s), R(t)) apart along the surface (approximate mode), and the result is maximal.
 /// Every corner is a sample: a corner's radius is capped just below the geodesic distance to
-/// the nearest other corner (the sample's radius field reports the capped value).
+/// the nearest other corner (the sample's radius field reports the capped value). Exception:
+/// exact mode with N at most the number of corners, where corners compete like other vertices.
 /// Sequential and deterministic: same inputs and seed give the same samples.
 /// Throws Error(Usage) when exact mode asks for more samples than M_sub has vertices.
 [[nodiscard]] SamplingResult sample_surface(const TriangleMesh& mesh,

@@ -22,11 +22,13 @@ namespace bluenoise {
 [[nodiscard]] TriangleMesh make_torus(double major_radius = 1.0, double minor_radius = 0.35,
                                       int nu = 64, int nv = 32);
 /// A rectangular plate (x in [0, k+1] or at least [0,2], y in [0,1], z in [0, thickness]) with k
-/// round through-holes in a row: genus k. `segments` per hole circle.
+/// round through-holes in a row: genus k. `segments` per hole circle: a multiple of 4, >= 8
+/// (Error(Usage) otherwise, as for every out-of-range parameter).
 [[nodiscard]] TriangleMesh make_plate_with_holes(int holes, double thickness = 0.2,
                                                  int segments = 32);
 /// An L-shaped machined bracket with chamfered outer edges and two round through-holes
-/// (genus 2): a CAD-like part with corners, straight and circular creases.
+/// (genus 2): a CAD-like part with corners, straight and circular creases. `segments`: a
+/// multiple of 4, >= 8.
 [[nodiscard]] TriangleMesh make_bracket(int segments = 32);
 
 /// Names accepted by make_shape(): cube, sphere, cylinder, torus, plate1..plate9, bracket.
