@@ -11,6 +11,7 @@ add_library(bluenoise_core
   src/sampling.cpp
   src/pipeline.cpp
   src/analysis.cpp
+  src/ply_format.cpp
 )
 add_library(bluenoise::core ALIAS bluenoise_core)
 target_include_directories(bluenoise_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -28,6 +28,7 @@
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_topology.h"
 #include "bluenoise/subdivision.h"
+#include "ply_format.h"
 
 namespace bluenoise {
 namespace {
@@ -45,87 +46,30 @@ constexpr double kFirstSearch = 3.0;
 
 // ---- PLY points ------------------------------------------------------------------------------
 
-enum class PlyScalar { Int8, Uint8, Int16, Uint16, Int32, Uint32, Float32, Float64 };
-
-std::optional<PlyScalar> ply_scalar(std::string_view s) {
-  if (s == "char" || s == "int8") return PlyScalar::Int8;
-  if (s == "uchar" || s == "uint8") return PlyScalar::Uint8;
-  if (s == "short" || s == "int16") return PlyScalar::Int16;
-  if (s == "ushort" || s == "uint16") return PlyScalar::Uint16;
-  if (s == "int" || s == "int32") return PlyScalar::Int32;
-  if (s == "uint" || s == "uint32") return PlyScalar::Uint32;
-  if (s == "float" || s == "float32") return PlyScalar::Float32;
-  if (s == "double" || s == "float64") return PlyScalar::Float64;
-  return std::nullopt;
-}
-
-std::size_t scalar_bytes(PlyScalar t) {
-  switch (t) {
-    case PlyScalar::Int8:
-    case PlyScalar::Uint8:
-      return 1;
-    case PlyScalar::Int16:
-    case PlyScalar::Uint16:
-      return 2;
-    case PlyScalar::Int32:
-    case PlyScalar::Uint32:
-    case PlyScalar::Float32:
-      return 4;
-    case PlyScalar::Float64:
-      return 8;
-  }
-  return 1;
-}
-
-struct PlyProperty {
-  std::string name;
-  PlyScalar type = PlyScalar::Float32;  // item type for lists
-  bool is_list = false;
-  PlyScalar count_type = PlyScalar::Uint8;
-};
-
-struct PlyElement {
-  std::string name;
-  std::size_t count = 0;
-  std::vector<PlyProperty> properties;
-};
-
-enum class PlyFormat { Ascii, BinaryLittle, BinaryBig };
+using detail::PlyElement;
+using detail::PlyFormat;
+using detail::PlyProperty;
+using detail::PlyScalar;
 
 /// Reads scalars one at a time from the body of a PLY file, in either encoding.
 class PlyBody {
  public:
   PlyBody(std::string_view data, PlyFormat format, const std::string& name)
-      : data_(data), format_(format), name_(name) {}
+      : format_(format),
+        ascii_(data, 1),
+        binary_(data, format == PlyFormat::BinaryBig),
+        name_(name) {}
 
   double read(PlyScalar t) {
-    if (format_ == PlyFormat::Ascii) return read_ascii();
-    const std::size_t n = scalar_bytes(t);
-    if (data_.size() - pos_ < n) fail("the data ends early");
-    unsigned char b[8];
-    std::memcpy(b, data_.data() + pos_, n);
-    pos_ += n;
-    if ((format_ == PlyFormat::BinaryBig) == (std::endian::native == std::endian::little))
-      std::reverse(b, b + n);
-    switch (t) {
-      case PlyScalar::Int8:
-        return static_cast<double>(static_cast<std::int8_t>(b[0]));
-      case PlyScalar::Uint8:
-        return static_cast<double>(b[0]);
-      case PlyScalar::Int16:
-        return static_cast<double>(load<std::int16_t>(b));
-      case PlyScalar::Uint16:
-        return static_cast<double>(load<std::uint16_t>(b));
-      case PlyScalar::Int32:
-        return static_cast<double>(load<std::int32_t>(b));
-      case PlyScalar::Uint32:
-        return static_cast<double>(load<std::uint32_t>(b));
-      case PlyScalar::Float32:
-        return static_cast<double>(load<float>(b));
-      case PlyScalar::Float64:
-        return load<double>(b);
+    double v = 0.0;
+    if (format_ == PlyFormat::Ascii) {
+      std::string_view bad;
+      if (!ascii_.read(v, bad)) fail("the data ends early");
+      if (!bad.empty()) fail("'" + std::string(bad) + "' is not a number");
+    } else if (!binary_.read(t, v)) {
+      fail("the data ends early");
     }
-    return 0.0;
+    return v;
   }
 
   [[noreturn]] void fail(const std::string& why) const {
@@ -133,33 +77,10 @@ class PlyBody {
   }
 
  private:
-  template <class T>
-  static T load(const unsigned char* b) {
-    T v;
-    std::memcpy(&v, b, sizeof(T));
-    return v;
-  }
-
-  double read_ascii() {
-    while (pos_ < data_.size() && std::isspace(static_cast<unsigned char>(data_[pos_]))) ++pos_;
-    std::size_t end = pos_;
-    while (end < data_.size() && !std::isspace(static_cast<unsigned char>(data_[end]))) ++end;
-    if (end == pos_) fail("the data ends early");
-    double v = 0.0;
-    const char* first = data_.data() + pos_;
-    const char* last = data_.data() + end;
-    if (*first == '+') ++first;
-    const auto [ptr, ec] = std::from_chars(first, last, v);
-    if (ec != std::errc() || ptr != last)
-      fail("'" + std::string(data_.substr(pos_, end - pos_)) + "' is not a number");
-    pos_ = end;
-    return v;
-  }
-
-  std::string_view data_;
   PlyFormat format_;
+  detail::PlyAsciiReader ascii_;
+  detail::PlyBinaryReader binary_;
   const std::string& name_;
-  std::size_t pos_ = 0;
 };
 
 std::string read_file_bytes(const std::filesystem::path& path) {
@@ -173,84 +94,55 @@ std::string read_file_bytes(const std::filesystem::path& path) {
 
 PointCloud parse_point_cloud(const std::string& bytes, const std::string& name) {
   const std::string_view text(bytes);
-  std::size_t pos = 0;
-  auto next_line = [&](std::string_view& line) {
-    if (pos >= text.size()) return false;
-    std::size_t end = text.find('\n', pos);
-    if (end == std::string_view::npos) end = text.size();
-    line = text.substr(pos, end - pos);
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    pos = std::min(end + 1, text.size());
-    return true;
-  };
   auto invalid = [&](const std::string& why) -> Error {
     return Error(ErrorCode::InvalidInput, name + ": invalid PLY point set: " + why);
   };
-  std::string_view line;
-  if (!next_line(line) || line != "ply") throw invalid("no 'ply' magic on the first line");
-  std::optional<PlyFormat> format;
-  std::vector<PlyElement> elements;
-  bool ended = false;
-  while (!ended && next_line(line)) {
-    std::istringstream words{std::string(line)};
-    std::string keyword;
-    words >> keyword;
-    if (keyword == "format") {
-      std::string f;
-      words >> f;
-      if (f == "ascii")
-        format = PlyFormat::Ascii;
-      else if (f == "binary_little_endian")
-        format = PlyFormat::BinaryLittle;
-      else if (f == "binary_big_endian")
-        format = PlyFormat::BinaryBig;
-      else
-        throw invalid("unknown format '" + f + "'");
-    } else if (keyword == "element") {
-      PlyElement e;
-      long long count = -1;
-      words >> e.name >> count;
-      if (!words || count < 0) throw invalid("bad element line '" + std::string(line) + "'");
-      e.count = static_cast<std::size_t>(count);
-      elements.push_back(std::move(e));
-    } else if (keyword == "property") {
-      if (elements.empty()) throw invalid("property before any element");
-      PlyProperty p;
-      std::string type;
-      words >> type;
-      if (type == "list") {
-        std::string count_type, item_type;
-        words >> count_type >> item_type >> p.name;
-        const auto ct = ply_scalar(count_type);
-        const auto it = ply_scalar(item_type);
-        if (!ct || !it || *ct == PlyScalar::Float32 || *ct == PlyScalar::Float64)
-          throw invalid("bad list property '" + std::string(line) + "'");
-        p.is_list = true;
-        p.count_type = *ct;
-        p.type = *it;
-      } else {
-        const auto t = ply_scalar(type);
-        words >> p.name;
-        if (!t || p.name.empty()) throw invalid("bad property '" + std::string(line) + "'");
-        p.type = *t;
-      }
-      elements.back().properties.push_back(std::move(p));
-    } else if (keyword == "end_header") {
-      ended = true;
-    } else if (keyword != "comment" && keyword != "obj_info" && !keyword.empty()) {
-      throw invalid("unknown header line '" + std::string(line) + "'");
+  detail::PlyHeaderRules rules;
+  rules.lf_lines = true;
+  rules.exact_magic = true;
+  rules.count_prefix = true;
+  rules.list_needs_name = false;
+  detail::PlyHeader header;
+  detail::PlyHeaderError error;
+  if (!detail::parse_ply_header(text, rules, header, error)) {
+    using detail::PlyHeaderIssue;
+    switch (error.issue) {
+      case PlyHeaderIssue::NoMagic:
+        throw invalid("no 'ply' magic on the first line");
+      case PlyHeaderIssue::NoEndHeader:
+        throw invalid("no end_header");
+      case PlyHeaderIssue::NoFormat:
+        throw invalid("no format line");
+      case PlyHeaderIssue::UnknownFormat:
+        throw invalid("unknown format '" + error.token + "'");
+      case PlyHeaderIssue::BadElement:
+      case PlyHeaderIssue::NegativeCount:
+        throw invalid("bad element line '" + error.text + "'");
+      case PlyHeaderIssue::PropertyBeforeElement:
+        throw invalid("property before any element");
+      case PlyHeaderIssue::BadListType:
+      case PlyHeaderIssue::ListCountNotInteger:
+        throw invalid("bad list property '" + error.text + "'");
+      case PlyHeaderIssue::UnknownPropertyType:
+      case PlyHeaderIssue::PropertyWithoutName:
+        throw invalid("bad property '" + error.text + "'");
+      case PlyHeaderIssue::UnknownKeyword:
+        throw invalid("unknown header line '" + error.text + "'");
     }
+    throw invalid("bad header");
   }
-  if (!ended) throw invalid("no end_header");
-  if (!format) throw invalid("no format line");
+  const std::size_t pos = header.body_offset;
+  const PlyFormat format = header.format;
+  const std::vector<PlyElement>& elements = header.elements;
 
-  PlyBody body(text.substr(pos), *format, name);
+  PlyBody body(text.substr(pos), format, name);
   const std::size_t body_bytes = text.size() - pos;
   for (const PlyElement& e : elements) {
     std::size_t min_bytes = 0;  // per element: guards the reserve below against absurd counts
     for (const PlyProperty& p : e.properties)
-      min_bytes +=
-          *format == PlyFormat::Ascii ? 2 : scalar_bytes(p.is_list ? p.count_type : p.type);
+      min_bytes += format == PlyFormat::Ascii
+                       ? 2
+                       : detail::ply_scalar_bytes(p.is_list ? p.count_type : p.type);
     if (min_bytes > 0 && e.count > body_bytes / min_bytes)
       body.fail("element '" + e.name + "' has more entries than the file can hold");
     if (e.name != "vertex") {

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "bluenoise/errors.h"
+#include "ply_format.h"
 
 namespace bluenoise {
 
@@ -467,54 +468,6 @@ class ObjReader {
 // ---------------------------------------------------------------------------------------------
 // PLY
 
-enum class PlyType { Int8, Uint8, Int16, Uint16, Int32, Uint32, Float32, Float64 };
-
-std::optional<PlyType> ply_type(std::string_view s) {
-  if (s == "char" || s == "int8") return PlyType::Int8;
-  if (s == "uchar" || s == "uint8") return PlyType::Uint8;
-  if (s == "short" || s == "int16") return PlyType::Int16;
-  if (s == "ushort" || s == "uint16") return PlyType::Uint16;
-  if (s == "int" || s == "int32") return PlyType::Int32;
-  if (s == "uint" || s == "uint32") return PlyType::Uint32;
-  if (s == "float" || s == "float32") return PlyType::Float32;
-  if (s == "double" || s == "float64") return PlyType::Float64;
-  return std::nullopt;
-}
-
-std::size_t ply_size(PlyType t) {
-  switch (t) {
-    case PlyType::Int8:
-    case PlyType::Uint8:
-      return 1;
-    case PlyType::Int16:
-    case PlyType::Uint16:
-      return 2;
-    case PlyType::Int32:
-    case PlyType::Uint32:
-    case PlyType::Float32:
-      return 4;
-    case PlyType::Float64:
-      return 8;
-  }
-  return 1;
-}
-
-struct PlyProperty {
-  std::string name;
-  PlyType type = PlyType::Float32;  // item type for lists
-  bool is_list = false;
-  PlyType count_type = PlyType::Uint8;
-};
-
-struct PlyElement {
-  std::string name;
-  std::uint64_t count = 0;
-  std::vector<PlyProperty> properties;
-  std::size_t line = 0;
-};
-
-enum class PlyFormat { Ascii, BinaryLittle, BinaryBig };
-
 template <typename T>
 T load_bytes(const unsigned char* p, bool swap) {
   std::array<unsigned char, sizeof(T)> raw;
@@ -525,91 +478,35 @@ T load_bytes(const unsigned char* p, bool swap) {
   return value;
 }
 
-/// Reads binary PLY values; every read is bounds-checked.
-class PlyBinarySource {
+using detail::ply_scalar_bytes;
+using detail::PlyElement;
+using detail::PlyFormat;
+using detail::PlyProperty;
+using detail::PlyScalar;
+
+/// The shared binary reader, with the interface PlyReader's body code expects.
+class PlyBinarySource : public detail::PlyBinaryReader {
  public:
-  PlyBinarySource(std::string_view data, bool big_endian)
-      : p_(reinterpret_cast<const unsigned char*>(data.data())),
-        end_(p_ + data.size()),
-        swap_(big_endian != (std::endian::native == std::endian::big)) {}
-
-  /// False when the data ends first.
-  bool read(PlyType t, double& out, std::string& /*token*/) {
-    const std::size_t n = ply_size(t);
-    if (static_cast<std::size_t>(end_ - p_) < n) return false;
-    switch (t) {
-      case PlyType::Int8:
-        out = static_cast<std::int8_t>(*p_);
-        break;
-      case PlyType::Uint8:
-        out = *p_;
-        break;
-      case PlyType::Int16:
-        out = load_bytes<std::int16_t>(p_, swap_);
-        break;
-      case PlyType::Uint16:
-        out = load_bytes<std::uint16_t>(p_, swap_);
-        break;
-      case PlyType::Int32:
-        out = load_bytes<std::int32_t>(p_, swap_);
-        break;
-      case PlyType::Uint32:
-        out = load_bytes<std::uint32_t>(p_, swap_);
-        break;
-      case PlyType::Float32:
-        out = load_bytes<float>(p_, swap_);
-        break;
-      case PlyType::Float64:
-        out = load_bytes<double>(p_, swap_);
-        break;
-    }
-    p_ += n;
-    return true;
+  using PlyBinaryReader::PlyBinaryReader;
+  bool read(PlyScalar t, double& out, std::string_view& /*bad*/) {
+    return PlyBinaryReader::read(t, out);
   }
-
-  bool skip(std::uint64_t bytes) {
-    if (static_cast<std::uint64_t>(end_ - p_) < bytes) return false;
-    p_ += bytes;
-    return true;
-  }
-
-  [[nodiscard]] std::size_t remaining() const { return static_cast<std::size_t>(end_ - p_); }
   [[nodiscard]] std::string location() const { return {}; }
   [[nodiscard]] std::size_t line() const { return 0; }
   static constexpr bool kBinary = true;
-
- private:
-  const unsigned char* p_;
-  const unsigned char* end_;
-  bool swap_;
 };
 
-/// Reads ASCII PLY values as whitespace-separated tokens.
-class PlyAsciiSource {
+/// The shared ASCII reader, with the interface PlyReader's body code expects.
+class PlyAsciiSource : public detail::PlyAsciiReader {
  public:
-  PlyAsciiSource(std::string_view data, std::size_t first_line)
-      : tokens_(data, first_line), size_(data.size()) {}
-
-  /// False at the end of the data; `token` receives a token that is not a number (out is NaN).
-  bool read(PlyType /*t*/, double& out, std::string& token) {
-    std::string_view tok;
-    if (!tokens_.next(tok)) return false;
-    if (parse_double(tok, out) != Parsed::Ok) {
-      token = std::string(tok.substr(0, 40));
-      out = std::numeric_limits<double>::quiet_NaN();
-    }
-    return true;
+  using PlyAsciiReader::PlyAsciiReader;
+  bool read(PlyScalar /*t*/, double& out, std::string_view& bad) {
+    return PlyAsciiReader::read(out, bad);
   }
-
   bool skip(std::uint64_t /*bytes*/) { return false; }
-  [[nodiscard]] std::size_t remaining() const { return size_; }
-  [[nodiscard]] std::string location() const { return at_line(tokens_.line_number()) + ", "; }
-  [[nodiscard]] std::size_t line() const { return tokens_.line_number(); }
+  [[nodiscard]] std::size_t remaining() const { return size(); }
+  [[nodiscard]] std::string location() const { return at_line(line()) + ", "; }
   static constexpr bool kBinary = false;
-
- private:
-  TokenScanner tokens_;
-  std::size_t size_;
 };
 
 class PlyReader {
@@ -633,69 +530,46 @@ class PlyReader {
  private:
   /// Parses the header; returns the offset of the body.
   std::size_t read_header() {
-    LineScanner lines(text_);
-    std::string_view line;
-    lines.next(line);
-    if (take_token(line) != "ply") b_.fail("line 1", "not a PLY file (no 'ply' magic)");
-    bool have_format = false;
-    while (true) {
-      if (!lines.next(line)) b_.fail("header", "unexpected end of file before 'end_header'");
-      const std::string where = "header " + at_line(lines.line_number());
-      std::string_view rest = line;
-      const std::string_view kw = take_token(rest);
-      if (kw.empty() || kw == "comment" || kw == "obj_info") continue;
-      if (kw == "end_header") break;
-      if (kw == "format") {
-        const std::string_view f = take_token(rest);
-        if (f == "ascii") {
-          format_ = PlyFormat::Ascii;
-        } else if (f == "binary_little_endian") {
-          format_ = PlyFormat::BinaryLittle;
-        } else if (f == "binary_big_endian") {
-          format_ = PlyFormat::BinaryBig;
-        } else {
-          b_.fail(where, "unknown PLY format " + show(f));
-        }
-        have_format = true;
-      } else if (kw == "element") {
-        PlyElement e;
-        e.name = std::string(take_token(rest));
-        const std::string_view count = take_token(rest);
-        std::int64_t n = 0;
-        if (e.name.empty() || parse_int(count, n) != Parsed::Ok)
-          b_.fail(where, "expected 'element <name> <count>'");
-        if (n < 0) b_.fail(where, "negative count for element '" + e.name + "'");
-        e.count = static_cast<std::uint64_t>(n);
-        e.line = lines.line_number();
-        elements_.push_back(std::move(e));
-      } else if (kw == "property") {
-        if (elements_.empty()) b_.fail(where, "property before any element");
-        PlyProperty p;
-        std::string_view type = take_token(rest);
-        if (type == "list") {
-          p.is_list = true;
-          const auto count_type = ply_type(take_token(rest));
-          const auto item_type = ply_type(take_token(rest));
-          if (!count_type || !item_type) b_.fail(where, "bad list property type");
-          if (*count_type == PlyType::Float32 || *count_type == PlyType::Float64)
-            b_.fail(where, "list count type must be an integer type");
-          p.count_type = *count_type;
-          p.type = *item_type;
-        } else {
-          const auto t = ply_type(type);
-          if (!t) b_.fail(where, "unknown property type " + show(type));
-          p.type = *t;
-        }
-        p.name = std::string(take_token(rest));
-        if (p.name.empty()) b_.fail(where, "property without a name");
-        elements_.back().properties.push_back(std::move(p));
-      } else {
-        b_.fail(where, "unknown header keyword " + show(kw));
-      }
+    detail::PlyHeader header;
+    detail::PlyHeaderError error;
+    if (!detail::parse_ply_header(text_, detail::PlyHeaderRules{}, header, error))
+      header_error(error);
+    format_ = header.format;
+    elements_ = std::move(header.elements);
+    header_lines_ = header.header_lines;
+    return header.body_offset;
+  }
+
+  [[noreturn]] void header_error(const detail::PlyHeaderError& error) const {
+    using detail::PlyHeaderIssue;
+    const std::string where = "header " + at_line(error.line);
+    switch (error.issue) {
+      case PlyHeaderIssue::NoMagic:
+        b_.fail("line 1", "not a PLY file (no 'ply' magic)");
+      case PlyHeaderIssue::NoEndHeader:
+        b_.fail("header", "unexpected end of file before 'end_header'");
+      case PlyHeaderIssue::UnknownFormat:
+        b_.fail(where, "unknown PLY format " + show(error.token));
+      case PlyHeaderIssue::BadElement:
+        b_.fail(where, "expected 'element <name> <count>'");
+      case PlyHeaderIssue::NegativeCount:
+        b_.fail(where, "negative count for element '" + error.token + "'");
+      case PlyHeaderIssue::PropertyBeforeElement:
+        b_.fail(where, "property before any element");
+      case PlyHeaderIssue::BadListType:
+        b_.fail(where, "bad list property type");
+      case PlyHeaderIssue::ListCountNotInteger:
+        b_.fail(where, "list count type must be an integer type");
+      case PlyHeaderIssue::UnknownPropertyType:
+        b_.fail(where, "unknown property type " + show(error.token));
+      case PlyHeaderIssue::PropertyWithoutName:
+        b_.fail(where, "property without a name");
+      case PlyHeaderIssue::UnknownKeyword:
+        b_.fail(where, "unknown header keyword " + show(error.token));
+      case PlyHeaderIssue::NoFormat:
+        b_.fail("header", "missing 'format' line");
     }
-    if (!have_format) b_.fail("header", "missing 'format' line");
-    header_lines_ = lines.line_number();
-    return lines.position();
+    b_.fail("header", "invalid PLY header");
   }
 
   template <typename Source>
@@ -705,7 +579,7 @@ class PlyReader {
       // Smallest possible size of one item: guards against absurd counts before any allocation.
       std::uint64_t min_bytes = 0;
       for (const PlyProperty& p : e.properties)
-        min_bytes += Source::kBinary ? ply_size(p.is_list ? p.count_type : p.type) : 2;
+        min_bytes += Source::kBinary ? ply_scalar_bytes(p.is_list ? p.count_type : p.type) : 2;
       if (min_bytes > 0 && (e.count > room || e.count * min_bytes > room))
         b_.fail("header " + at_line(e.line),
                 "element '" + e.name + "' declares " + std::to_string(e.count) +
@@ -739,13 +613,13 @@ class PlyReader {
   }
 
   template <typename Source>
-  double value(Source& source, PlyType t, const PlyElement& e, std::uint64_t item) {
+  double value(Source& source, PlyScalar t, const PlyElement& e, std::uint64_t item) {
     double v = 0.0;
-    token_.clear();
-    if (!source.read(t, v, token_)) truncated(e, item);
-    if (!token_.empty())
+    std::string_view bad;
+    if (!source.read(t, v, bad)) truncated(e, item);
+    if (!bad.empty())
       b_.fail(source.location() + "element '" + e.name + "' item " + std::to_string(item),
-              "expected a number, found " + show(token_));
+              "expected a number, found " + show(bad.substr(0, 40)));
     return v;
   }
 
@@ -763,7 +637,7 @@ class PlyReader {
   void skip_list(Source& source, const PlyProperty& p, const PlyElement& e, std::uint64_t item) {
     const std::uint64_t n = list_count(source, p, e, item);
     if constexpr (Source::kBinary) {
-      if (!source.skip(n * ply_size(p.type))) truncated(e, item);
+      if (!source.skip(n * ply_scalar_bytes(p.type))) truncated(e, item);
     } else {
       for (std::uint64_t k = 0; k < n; ++k) value(source, p.type, e, item);
     }
@@ -777,7 +651,7 @@ class PlyReader {
     if constexpr (Source::kBinary) {
       if (fixed) {
         std::uint64_t size = 0;
-        for (const PlyProperty& p : e.properties) size += ply_size(p.type);
+        for (const PlyProperty& p : e.properties) size += ply_scalar_bytes(p.type);
         if (!source.skip(e.count * size)) truncated(e, source.remaining() / size);
         return;
       }
@@ -842,8 +716,9 @@ class PlyReader {
     // A valid face holds at least three indices: cap the reservation accordingly.
     std::uint64_t face_bytes = 0;
     for (const PlyProperty& p : e.properties)
-      face_bytes += Source::kBinary ? ply_size(p.is_list ? p.count_type : p.type) : 2;
-    if (slot >= 0) face_bytes += 3 * (Source::kBinary ? ply_size(e.properties[slot].type) : 2);
+      face_bytes += Source::kBinary ? ply_scalar_bytes(p.is_list ? p.count_type : p.type) : 2;
+    if (slot >= 0)
+      face_bytes += 3 * (Source::kBinary ? ply_scalar_bytes(e.properties[slot].type) : 2);
     b_.reserve(b_.vertex_count(),
                static_cast<std::size_t>(std::min<std::uint64_t>(
                    e.count, source.remaining() / std::max<std::uint64_t>(face_bytes, 1))));
@@ -885,7 +760,6 @@ class PlyReader {
   std::size_t header_lines_ = 0;
   std::size_t vertex_count_ = 0;
   bool have_vertices_ = false;
-  std::string token_;
 };
 
 // ---------------------------------------------------------------------------------------------
