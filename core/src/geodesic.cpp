@@ -82,11 +82,17 @@ bool GeodesicSearch::run(std::span<const Index> sources, double radius, const st
       break;
     }
     const Index o = origin_[u];
-    for (Index w : adjacency_.neighbors(u)) update(w, d + (p[w] - p[u]).norm(), o, field);
+    for (Index w : adjacency_.neighbors(u))
+      if (!final_[w]) update(w, d + (p[w] - p[u]).norm(), o, field);
     if (method_ == Geodesic::Fmm) {
+      // Only a triangle with exactly one other finalised corner can update its third corner.
       for (const auto& [j, k] : adjacency_.opposite_edges(u)) {
-        if (final_[j]) update(k, triangle_update(p[u], p[j], p[k], d, distance_[j]), o, field);
-        if (final_[k]) update(j, triangle_update(p[u], p[k], p[j], d, distance_[k]), o, field);
+        if (final_[j] == final_[k]) continue;
+        if (final_[j]) {
+          update(k, triangle_update(p[u], p[j], p[k], d, distance_[j]), o, field);
+        } else {
+          update(j, triangle_update(p[u], p[k], p[j], d, distance_[k]), o, field);
+        }
       }
     }
   }
