@@ -33,6 +33,10 @@ namespace bluenoise {
 
 namespace {
 
+using detail::is_space_or_eol;
+using detail::LineScanner;
+using detail::take_token;
+
 constexpr std::uint64_t kMaxVertices = std::numeric_limits<Index>::max();
 
 std::string errno_text(int e) { return std::generic_category().message(e); }
@@ -53,7 +57,6 @@ std::string show(std::string_view s, std::size_t max_len = 40) {
 }
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\v' || c == '\f'; }
-bool is_space_or_eol(char c) { return is_space(c) || c == '\n' || c == '\r'; }
 
 char ascii_lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
 
@@ -63,17 +66,6 @@ bool iequals(std::string_view a, std::string_view b) {
   for (std::size_t i = 0; i < a.size(); ++i)
     if (ascii_lower(a[i]) != ascii_lower(b[i])) return false;
   return true;
-}
-
-/// Removes and returns the next whitespace-separated token of `rest` (empty at the end).
-std::string_view take_token(std::string_view& rest) {
-  std::size_t i = 0;
-  while (i < rest.size() && is_space_or_eol(rest[i])) ++i;
-  std::size_t j = i;
-  while (j < rest.size() && !is_space_or_eol(rest[j])) ++j;
-  const std::string_view token = rest.substr(i, j - i);
-  rest.remove_prefix(j);
-  return token;
 }
 
 enum class Parsed { Ok, Invalid, OutOfRange };
@@ -97,47 +89,6 @@ Parsed parse_int(std::string_view token, std::int64_t& out) {
   if (ec != std::errc() || ptr != last || first == last) return Parsed::Invalid;
   return Parsed::Ok;
 }
-
-/// Splits text into lines ending in LF, CRLF or a lone CR; counts them from 1.
-class LineScanner {
- public:
-  explicit LineScanner(std::string_view text) : text_(text) {}
-
-  bool next(std::string_view& line) {
-    if (pos_ >= text_.size()) return false;
-    const std::size_t start = pos_;
-    std::size_t end = start;
-    while (end < text_.size() && text_[end] != '\n' && text_[end] != '\r') ++end;
-    line = text_.substr(start, end - start);
-    pos_ = end;
-    if (pos_ < text_.size()) {
-      if (text_[pos_] == '\r' && pos_ + 1 < text_.size() && text_[pos_ + 1] == '\n') ++pos_;
-      ++pos_;
-    }
-    ++line_;
-    return true;
-  }
-
-  /// Next line that holds a token once a '#' comment is cut off.
-  bool next_content(std::string_view& line) {
-    while (next(line)) {
-      if (const std::size_t hash = line.find('#'); hash != std::string_view::npos)
-        line = line.substr(0, hash);
-      std::string_view probe = line;
-      if (!take_token(probe).empty()) return true;
-    }
-    return false;
-  }
-
-  [[nodiscard]] std::size_t line_number() const { return line_; }
-  [[nodiscard]] std::size_t position() const { return pos_; }
-  [[nodiscard]] std::size_t remaining() const { return text_.size() - pos_; }
-
- private:
-  std::string_view text_;
-  std::size_t pos_ = 0;
-  std::size_t line_ = 0;
-};
 
 /// Whitespace-separated tokens across lines, counting lines from 1.
 class TokenScanner {

@@ -12,13 +12,10 @@
 
 namespace bluenoise::detail {
 
-namespace {
-
 bool is_space_or_eol(char c) {
   return c == ' ' || c == '\t' || c == '\v' || c == '\f' || c == '\n' || c == '\r';
 }
 
-/// Removes and returns the next whitespace-separated token of `rest` (empty at the end).
 std::string_view take_token(std::string_view& rest) {
   std::size_t i = 0;
   while (i < rest.size() && is_space_or_eol(rest[i])) ++i;
@@ -29,42 +26,39 @@ std::string_view take_token(std::string_view& rest) {
   return token;
 }
 
-/// Header lines, split per PlyHeaderRules::lf_lines; counted from 1.
-class HeaderLines {
- public:
-  HeaderLines(std::string_view text, bool lf_only) : text_(text), lf_only_(lf_only) {}
-
-  bool next(std::string_view& line) {
-    if (pos_ >= text_.size()) return false;
-    if (lf_only_) {
-      std::size_t end = text_.find('\n', pos_);
-      if (end == std::string_view::npos) end = text_.size();
-      line = text_.substr(pos_, end - pos_);
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-      pos_ = std::min(end + 1, text_.size());
-    } else {
-      std::size_t end = pos_;
-      while (end < text_.size() && text_[end] != '\n' && text_[end] != '\r') ++end;
-      line = text_.substr(pos_, end - pos_);
-      pos_ = end;
-      if (pos_ < text_.size()) {
-        if (text_[pos_] == '\r' && pos_ + 1 < text_.size() && text_[pos_ + 1] == '\n') ++pos_;
-        ++pos_;
-      }
+bool LineScanner::next(std::string_view& line) {
+  if (pos_ >= text_.size()) return false;
+  if (endings_ == Endings::LfOnly) {
+    std::size_t end = text_.find('\n', pos_);
+    if (end == std::string_view::npos) end = text_.size();
+    line = text_.substr(pos_, end - pos_);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    pos_ = std::min(end + 1, text_.size());
+  } else {
+    std::size_t end = pos_;
+    while (end < text_.size() && text_[end] != '\n' && text_[end] != '\r') ++end;
+    line = text_.substr(pos_, end - pos_);
+    pos_ = end;
+    if (pos_ < text_.size()) {
+      if (text_[pos_] == '\r' && pos_ + 1 < text_.size() && text_[pos_ + 1] == '\n') ++pos_;
+      ++pos_;
     }
-    ++line_;
-    return true;
   }
+  ++line_;
+  return true;
+}
 
-  [[nodiscard]] std::size_t line_number() const { return line_; }
-  [[nodiscard]] std::size_t position() const { return pos_; }
+bool LineScanner::next_content(std::string_view& line) {
+  while (next(line)) {
+    if (const std::size_t hash = line.find('#'); hash != std::string_view::npos)
+      line = line.substr(0, hash);
+    std::string_view probe = line;
+    if (!take_token(probe).empty()) return true;
+  }
+  return false;
+}
 
- private:
-  std::string_view text_;
-  bool lf_only_;
-  std::size_t pos_ = 0;
-  std::size_t line_ = 0;
-};
+namespace {
 
 /// Parses an element count; see PlyHeaderRules::count_prefix.
 bool parse_count(std::string_view token, bool prefix, std::int64_t& out) {
@@ -123,7 +117,8 @@ std::size_t ply_scalar_bytes(PlyScalar t) {
 
 bool parse_ply_header(std::string_view text, const PlyHeaderRules& rules, PlyHeader& header,
                       PlyHeaderError& error) {
-  HeaderLines lines(text, rules.lf_lines);
+  LineScanner lines(
+      text, rules.lf_lines ? LineScanner::Endings::LfOnly : LineScanner::Endings::AnyEnding);
   std::string_view line;
   auto fail = [&](PlyHeaderIssue issue, std::string_view token = {}) {
     error.issue = issue;

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Internal: the PLY header model, header parser and body scalar readers shared by the mesh
-// reader (mesh_io.cpp) and the point-set reader (analysis.cpp).
+// Internal: the text scanning helpers and the PLY header model, header parser and body scalar
+// readers shared by the mesh reader (mesh_io.cpp) and the point-set reader (analysis.cpp).
 #pragma once
 
 #include <cstddef>
@@ -11,6 +11,35 @@
 #include <vector>
 
 namespace bluenoise::detail {
+
+/// Space, tab, vertical tab, form feed, LF or CR (independent of the C locale).
+[[nodiscard]] bool is_space_or_eol(char c);
+
+/// Removes and returns the next whitespace-separated token of `rest` (empty at the end).
+std::string_view take_token(std::string_view& rest);
+
+/// Splits text into lines, counting them from 1. `AnyEnding`: a line ends at LF, CRLF or a lone
+/// CR. `LfOnly`: a line ends at LF, and one CR before it is dropped.
+class LineScanner {
+ public:
+  enum class Endings { AnyEnding, LfOnly };
+  explicit LineScanner(std::string_view text, Endings endings = Endings::AnyEnding)
+      : text_(text), endings_(endings) {}
+
+  bool next(std::string_view& line);
+  /// Next line that holds a token once a '#' comment is cut off.
+  bool next_content(std::string_view& line);
+
+  [[nodiscard]] std::size_t line_number() const { return line_; }
+  [[nodiscard]] std::size_t position() const { return pos_; }
+  [[nodiscard]] std::size_t remaining() const { return text_.size() - pos_; }
+
+ private:
+  std::string_view text_;
+  Endings endings_;
+  std::size_t pos_ = 0;
+  std::size_t line_ = 0;
+};
 
 enum class PlyScalar { Int8, Uint8, Int16, Uint16, Int32, Uint32, Float32, Float64 };
 
