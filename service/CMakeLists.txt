@@ -1,8 +1,29 @@
 # SPDX-License-Identifier: MIT
-add_library(bluenoise_service
+set(BLUENOISE_SERVICE_SOURCES
   src/report_json.cpp
   src/commands.cpp
+  src/failure.cpp
+  src/strict_json.cpp
+  src/job.cpp
+  src/config.cpp
+  src/file_system.cpp
+  src/clock.cpp
+  src/event_log.cpp
+  src/spool.cpp
+  src/job_runner.cpp
+  src/result_json.cpp
+  src/scheduler.cpp
+  src/server.cpp
+  src/run_one.cpp
 )
+# TEMPORARY while the service is being built: only files that exist.
+set(_existing)
+foreach(src IN LISTS BLUENOISE_SERVICE_SOURCES)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
+    list(APPEND _existing ${src})
+  endif()
+endforeach()
+add_library(bluenoise_service ${_existing})
 add_library(bluenoise::service ALIAS bluenoise_service)
 target_include_directories(bluenoise_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(bluenoise_service
