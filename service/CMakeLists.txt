@@ -8,6 +8,7 @@ set(BLUENOISE_SERVICE_SOURCES
   src/config.cpp
   src/file_system.cpp
   src/clock.cpp
+  src/sha256.cpp
   src/event_log.cpp
   src/spool.cpp
   src/job_runner.cpp

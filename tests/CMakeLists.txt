@@ -5,7 +5,8 @@ include(GoogleTest)
 add_library(bluenoise_test_support STATIC test_support.cpp)
 target_include_directories(bluenoise_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(bluenoise_test_support PRIVATE BLUENOISE_MESH_DIR="${BLUENOISE_MESH_DIR}"
-                           BLUENOISE_BIN_DEFAULT="$<TARGET_FILE:bluenoise>")
+                           BLUENOISE_BIN_DEFAULT="$<TARGET_FILE:bluenoise>"
+                           BLUENOISE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bluenoise_test_support PUBLIC GTest::gtest nlohmann_json::nlohmann_json bluenoise_flags)
 
 # In-memory FileSystem for the scheduler tests (service/include/bluenoise/service/file_system.h).

@@ -21,6 +21,8 @@ std::filesystem::path bluenoise_binary() {
                                         : std::filesystem::path(BLUENOISE_BIN_DEFAULT);
 }
 
+std::filesystem::path source_dir() { return BLUENOISE_SOURCE_DIR; }
+
 }  // namespace bluenoise::testing
 
 #include <sys/wait.h>
@@ -29,6 +31,7 @@ std::filesystem::path bluenoise_binary() {
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "cli_runner.h"
 
@@ -71,6 +74,52 @@ CommandResult run_bluenoise(const std::string& args, int timeout_s) {
     r.exit_code = 128 + WTERMSIG(status);
   }
   return r;
+}
+
+std::map<std::string, std::string> validate_json_schema(
+    const std::filesystem::path& schema, const std::vector<std::filesystem::path>& files) {
+  const auto out = std::filesystem::temp_directory_path() /
+                   ("bluenoise-schema-" + std::to_string(::getpid()) + ".txt");
+  std::string cmd = "python3 " + quoted(source_dir() / "tests" / "validate_json_schema.py") + " " +
+                    quoted(schema);
+  for (const auto& file : files) cmd += " " + quoted(file);
+  cmd += " >" + quoted(out);
+  const int status = std::system(cmd.c_str());
+  const std::string text = read_file(out);
+  std::filesystem::remove(out);
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  if (code == 3 || code == 127) {
+    throw std::runtime_error(
+        "python3-jsonschema is needed to check the JSON Schemas in config/: install it with "
+        "`apt-get install python3-jsonschema` (it is listed in scripts/build-packages.txt, which "
+        "scripts/install-deps.sh installs)");
+  }
+  if (code != 0 && code != 1)
+    throw std::runtime_error("tests/validate_json_schema.py failed (exit " + std::to_string(code) +
+                             "); see its stderr above");
+  std::map<std::string, std::string> verdicts;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    const auto space = line.find(' ');
+    if (space == std::string::npos) continue;
+    const std::string verdict = line.substr(0, space);
+    std::string rest = line.substr(space + 1);
+    std::string file = rest, detail;
+    for (const auto& candidate : files) {  // paths may contain ": ", so match the known names
+      const std::string name = candidate.string();
+      if (rest.rfind(name, 0) == 0 && (rest.size() == name.size() || rest[name.size()] == ':')) {
+        file = name;
+        detail = rest.size() > name.size() + 2 ? rest.substr(name.size() + 2) : "";
+        break;
+      }
+    }
+    verdicts[file] = detail.empty() ? verdict : verdict + ": " + detail;
+  }
+  if (verdicts.size() != files.size())
+    throw std::runtime_error("tests/validate_json_schema.py gave " +
+                             std::to_string(verdicts.size()) + " verdicts for " +
+                             std::to_string(files.size()) + " files:\n" + text);
+  return verdicts;
 }
 
 }  // namespace bluenoise::testing

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
+#include <vector>
 
 namespace bluenoise::testing {
 
@@ -13,6 +15,15 @@ std::filesystem::path shared_mesh_dir();
 std::filesystem::path shared_mesh(const std::string& file);
 /// The `bluenoise` executable under test ($BLUENOISE_BIN, else the one this build made).
 std::filesystem::path bluenoise_binary();
+/// The project's source directory (config/, tests/ and the rest), fixed at configure time.
+std::filesystem::path source_dir();
+
+/// Validates `files` against the JSON Schema `schema` with tests/validate_json_schema.py, in one
+/// python3 run. Returns each file's verdict line ("VALID", "INVALID: why", "NOTJSON: why"),
+/// keyed by the file's path. Throws std::runtime_error when python3 or python3-jsonschema is
+/// missing (with how to install it) or the validator fails otherwise.
+std::map<std::string, std::string> validate_json_schema(
+    const std::filesystem::path& schema, const std::vector<std::filesystem::path>& files);
 
 }  // namespace bluenoise::testing
 

@@ -25,6 +25,12 @@ class Stopwatch {
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 
+/// Records a finished stage: reports it and gives a raised cancel flag its chance.
+void finish_stage(const PipelineOptions& options, std::string_view stage, double ms) {
+  if (options.on_stage) options.on_stage(stage, ms);
+  options.sampling.cancel.check();
+}
+
 }  // namespace
 
 PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requested) {
@@ -70,6 +76,7 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requ
   report.subdivided_triangles = sub.mesh.triangles.size();
   report.subdivided_longest_edge = sub.longest_edge;
   report.timings.subdivide = clock.lap();
+  finish_stage(options, "subdivide", report.timings.subdivide);
 
   const VertexAdjacency adjacency(sub.mesh);
   Classification classification;
@@ -89,9 +96,11 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requ
   report.vote_vertices = classification.vote_vertices;
   report.vertex_classes = classification.counts;
   report.timings.classify = clock.lap();
+  finish_stage(options, "classify", report.timings.classify);
 
   SamplingResult sampled = sample_surface(sub.mesh, adjacency, classification, options.sampling);
   report.timings.sample = clock.lap();
+  if (options.on_stage) options.on_stage("sample", report.timings.sample);
   report.r_min = sampled.r_min;
   report.sample_classes = sampled.counts;
   report.samples = sampled.samples.size();
@@ -104,16 +113,17 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requ
   return result;
 }
 
-PipelineResult sample_file(const std::filesystem::path& input, const PipelineOptions& options) {
+PipelineResult sample_loaded(const LoadedMesh& loaded, const std::string& name, double load_ms,
+                             const PipelineOptions& options) {
+  finish_stage(options, "load", load_ms);
   Stopwatch clock;
-  LoadedMesh loaded = read_mesh(input);
-  const double load_ms = clock.lap();
-  RepairResult repaired = repair_mesh(loaded.mesh, input.string(), options.repair);
+  RepairResult repaired = repair_mesh(loaded.mesh, name, options.repair);
   const double repair_ms = clock.lap();
+  finish_stage(options, "repair", repair_ms);
 
   PipelineResult result = sample_mesh(repaired.mesh, options);
   SamplingReport& report = result.report;
-  report.input = input.string();
+  report.input = name;
   report.format = to_string(loaded.format);
   report.file_bytes = loaded.file_bytes;
   report.input_vertices = loaded.mesh.positions.size();
@@ -124,6 +134,13 @@ PipelineResult sample_file(const std::filesystem::path& input, const PipelineOpt
   report.timings.load = load_ms;
   report.timings.repair = repair_ms;
   return result;
+}
+
+PipelineResult sample_file(const std::filesystem::path& input, const PipelineOptions& options) {
+  Stopwatch clock;
+  const LoadedMesh loaded = read_mesh(input);
+  const double load_ms = clock.lap();
+  return sample_loaded(loaded, input.string(), load_ms, options);
 }
 
 std::size_t peak_rss_bytes() {

@@ -62,14 +62,15 @@ struct Pass {
 /// sample lies within R(v), skip when v lies within R(s)) with the test moved to acceptance
 /// time, so no dart is wasted. Distances are measured from the earlier sample.
 Pass throw_darts(GeodesicSearch& search, const std::vector<Index>& order,
-                 const std::vector<double>& radii, std::vector<std::uint8_t>& taken) {
+                 const std::vector<double>& radii, std::vector<std::uint8_t>& taken,
+                 const CancelFlag& cancel) {
   Pass pass;
   std::vector<std::uint8_t> covered(radii.size(), 0);
   std::fill(taken.begin(), taken.end(), 0);
   const double reach = *std::max_element(radii.begin(), radii.end());
   for (Index v : order) {
     if (covered[v]) continue;
-    ++pass.trials;
+    if ((++pass.trials & 255u) == 0) cancel.check();
     taken[v] = 1;
     pass.samples.push_back(v);
     search.grow(v, reach);
@@ -113,7 +114,8 @@ std::vector<double> scaled_radii(const std::vector<double>& radii, const std::ve
 /// exact key is computed by one local search before it is accepted (lazy greedy). Returns the
 /// smallest key used.
 double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii, std::size_t target,
-                       std::vector<Index>& samples, std::vector<std::uint8_t>& taken) {
+                       std::vector<Index>& samples, std::vector<std::uint8_t>& taken,
+                       const CancelFlag& cancel) {
   const double r_max = *std::max_element(radii.begin(), radii.end());
   std::vector<double> field(radii.size(), GeodesicSearch::kInfinity);
   std::vector<Index> owner(radii.size(), 0);
@@ -130,7 +132,9 @@ double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii,
     std::push_heap(heap.begin(), heap.end());
   };
   double smallest = GeodesicSearch::kInfinity;
+  std::size_t steps = 0;
   while (samples.size() < target && !heap.empty()) {
+    if ((++steps & 1023u) == 0) cancel.check();
     std::pop_heap(heap.begin(), heap.end());
     const auto [bound, v] = heap.back();
     heap.pop_back();
@@ -212,7 +216,7 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
       corner_gaps(search, classification, 2.0 * *std::max_element(radii.begin(), radii.end()));
   if (exact && classification.counts[0] >= target)
     std::fill(gaps.begin(), gaps.end(), GeodesicSearch::kInfinity);
-  Pass pass = throw_darts(search, order, scaled_radii(radii, gaps, scale), taken);
+  Pass pass = throw_darts(search, order, scaled_radii(radii, gaps, scale), taken, options.cancel);
   result.trials = pass.trials;
   result.passes = 1;
   if (exact) {
@@ -223,12 +227,13 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
       if (result.passes == 8) std::fill(gaps.begin(), gaps.end(), GeodesicSearch::kInfinity);
       scale *=
           1.02 * std::sqrt(static_cast<double>(pass.samples.size()) / static_cast<double>(target));
-      pass = throw_darts(search, order, scaled_radii(radii, gaps, scale), taken);
+      pass = throw_darts(search, order, scaled_radii(radii, gaps, scale), taken, options.cancel);
       result.trials += pass.trials;
       ++result.passes;
     }
     const std::size_t before = pass.samples.size();
-    const double ratio = insert_farthest(search, radii, target, pass.samples, taken);
+    const double ratio =
+        insert_farthest(search, radii, target, pass.samples, taken, options.cancel);
     result.inserted = pass.samples.size() - before;
     result.radius_scale = std::min(scale, ratio);
   }

@@ -17,7 +17,10 @@
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_io.h"
 #include "bluenoise/pipeline.h"
+#include "bluenoise/service/config.h"
 #include "bluenoise/service/report_json.h"
+#include "bluenoise/service/run_one.h"
+#include "bluenoise/service/server.h"
 #include "bluenoise/shapes.h"
 
 namespace bluenoise {
@@ -109,6 +112,26 @@ int run_generate(const std::string& shape, const std::string& output) {
   return 0;
 }
 
+/// Flags shared by `serve` and `run-one` (SPEC 4): a config file and the two roots.
+struct ServiceFlags {
+  std::string config;
+  std::string input_root;
+  std::string output_root;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("--config", config, "Service configuration JSON (config/service.json)");
+    cmd.add_option("--input-root", input_root, "Job input paths resolve inside this folder");
+    cmd.add_option("--output-root", output_root, "Job output paths resolve inside this folder");
+  }
+  [[nodiscard]] service::ServiceConfig resolve() const {
+    service::ServiceConfig c = config.empty() ? service::ServiceConfig{}
+                                              : service::load_config_file(config);
+    if (!input_root.empty()) c.input_root = input_root;
+    if (!output_root.empty()) c.output_root = output_root;
+    return c;
+  }
+};
+
 }  // namespace
 
 int run_command_line(int argc, char** argv) {
@@ -148,6 +171,34 @@ int run_command_line(int argc, char** argv) {
   generate_cmd->add_option("shape", shape, "Shape name")->required();
   generate_cmd->add_option("-o,--output", shape_out, "Output mesh (.ply, .obj, .off)")->required();
 
+  ServiceFlags serve_flags;
+  service::ServeOptions serve_options;
+  CLI::App* serve_cmd =
+      app.add_subcommand("serve", "Process the job files dropped into a spool directory");
+  serve_cmd->add_option("--spool", serve_options.spool, "Spool directory (SPEC 5)")->required();
+  serve_flags.add_to(*serve_cmd);
+  serve_cmd->add_flag("--poll", serve_options.poll, "Discover jobs by rescanning, not inotify");
+
+  ServiceFlags run_one_flags;
+  service::RunOneOptions run_one_options;
+  long index = -1;
+  CLI::App* run_one_cmd =
+      app.add_subcommand("run-one", "Run one job file (for Kubernetes Indexed Jobs, Slurm arrays)");
+  run_one_cmd->add_option("job", run_one_options.job, "Job JSON file");
+  run_one_cmd->add_option("--manifest", run_one_options.manifest,
+                          "Text file listing job files, one per line");
+  run_one_cmd->add_option("--index", index,
+                          "0-based manifest line (default: JOB_COMPLETION_INDEX or "
+                          "SLURM_ARRAY_TASK_ID)");
+  run_one_cmd->add_option("--result", run_one_options.result,
+                          "Result JSON path (default: <output-root>/<job_id>.result.json)");
+  run_one_flags.add_to(*run_one_cmd);
+
+  std::string health_spool;
+  CLI::App* health_cmd =
+      app.add_subcommand("healthcheck", "Exit 0 if the service on this spool is healthy");
+  health_cmd->add_option("--spool", health_spool, "Spool directory")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -157,6 +208,18 @@ int run_command_line(int argc, char** argv) {
   try {
     if (*sample_cmd) return run_sample(sample);
     if (*generate_cmd) return run_generate(shape, shape_out);
+    if (*serve_cmd) {
+      serve_options.config = serve_flags.resolve();
+      return service::serve(serve_options);
+    }
+    if (*run_one_cmd) {
+      if (run_one_options.job.empty() == run_one_options.manifest.empty())
+        throw Error(ErrorCode::Usage, "run-one needs a job file or --manifest (not both)");
+      if (index >= 0) run_one_options.index = index;
+      run_one_options.config = run_one_flags.resolve();
+      return service::run_one(run_one_options);
+    }
+    if (*health_cmd) return service::healthcheck(health_spool);
   } catch (const Error& e) {
     spdlog::error("{}", e.what());
     return e.exit_code();

@@ -2,6 +2,7 @@
 // The core's small exception family. Each error carries a category that maps to a sysexits code.
 #pragma once
 
+#include <atomic>
 #include <stdexcept>
 #include <string>
 
@@ -27,6 +28,21 @@ class Error : public std::runtime_error {
 
  private:
   ErrorCode code_;
+};
+
+/// Thrown when a CancelFlag is raised (the service's drain or job timeout); not an Error,
+/// because it says nothing about the input.
+class Cancelled : public std::runtime_error {
+ public:
+  Cancelled() : std::runtime_error("cancelled") {}
+};
+
+/// Cooperative cancellation: long-running stages call check() now and then. Default: never.
+struct CancelFlag {
+  const std::atomic<bool>* flag = nullptr;
+  void check() const {
+    if (flag != nullptr && flag->load(std::memory_order_relaxed)) throw Cancelled();
+  }
 };
 
 }  // namespace bluenoise

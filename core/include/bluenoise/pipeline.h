@@ -6,7 +6,9 @@
 #include <array>
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <string>
+#include <string_view>
 
 #include "bluenoise/classification.h"
 #include "bluenoise/mesh.h"
@@ -37,6 +39,9 @@ struct PipelineOptions {
   std::size_t max_subdivided_vertices = 40'000'000;
   ClassificationOptions classification;
   RepairOptions repair;
+  /// Called after each stage with its name ("load", "repair", "subdivide", "classify",
+  /// "sample") and wall time in ms; the service logs these as they happen. May be empty.
+  std::function<void(std::string_view stage, double ms)> on_stage;
 };
 
 /// Wall-clock milliseconds per stage (SPEC 3); stages a run did not do stay 0.
@@ -89,6 +94,12 @@ struct PipelineResult {
 /// Samples an already repaired mesh (or a generated shape). Fills every report field except the
 /// input/load/repair ones. Thread-safe; parallel stages use oneTBB in the caller's arena.
 [[nodiscard]] PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& options);
+
+/// Repairs and samples a mesh already read (read_mesh or read_mesh_from_memory); `load_ms` is
+/// reported as the load time. Throws like sample_mesh, and Cancelled when
+/// options.sampling.cancel is raised.
+[[nodiscard]] PipelineResult sample_loaded(const LoadedMesh& loaded, const std::string& name,
+                                           double load_ms, const PipelineOptions& options);
 
 /// Reads, repairs and samples a mesh file. Throws bluenoise::Error (InputMissing,
 /// InvalidInput, Usage, Io) with a message naming the file.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "bluenoise/classification.h"
+#include "bluenoise/errors.h"
 #include "bluenoise/geodesic.h"
 #include "bluenoise/mesh.h"
 #include "bluenoise/mesh_topology.h"
@@ -36,6 +37,8 @@ struct SamplingOptions {
   double alpha = kDefaultAlpha;
   /// C_min = C_max per class (corner, sharp, smooth): the paper's 0, -8, -6.
   std::array<double, 3> c = {0.0, -8.0, -6.0};
+  /// Polled inside dart throwing and, by the pipeline, between stages (throws Cancelled).
+  CancelFlag cancel{};
 };
 
 struct SamplingResult {

@@ -5,9 +5,9 @@
 // sampling.target_samples must be an integer, not a string").
 #pragma once
 
-#include <nlohmann/json.hpp>
 #include <cstdint>
 #include <initializer_list>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -26,8 +26,12 @@ struct JsonLimits {
 [[nodiscard]] nlohmann::json parse_strict_json(std::string_view text, std::string_view source,
                                                const JsonLimits& limits);
 
-/// Typed, path-aware access to one JSON object. Every error throws JobError(BadJob) (or the kind
-/// given at construction) with "<source>: <path>.<key> ..." messages.
+/// A value as quoted in messages: "abc" (JSON-escaped, cut at 80 bytes), 1.5, true, null,
+/// "an object", "an array".
+[[nodiscard]] std::string describe_value(const nlohmann::json& value);
+
+/// Typed, path-aware access to one JSON object. Every error throws JobError(BadJob) with
+/// "<source>: <path>.<key> ..." messages (the constructor too, when `object` is not an object).
 class ObjectReader {
  public:
   ObjectReader(const nlohmann::json& object, std::string source, std::string path);
@@ -39,12 +43,16 @@ class ObjectReader {
   [[nodiscard]] std::string string(std::string_view key) const;  ///< required
   [[nodiscard]] std::optional<std::string> optional_string(std::string_view key) const;
   /// Required integer in [min, max].
-  [[nodiscard]] std::int64_t integer(std::string_view key, std::int64_t min, std::int64_t max) const;
+  [[nodiscard]] std::int64_t integer(std::string_view key, std::int64_t min,
+                                     std::int64_t max) const;
   [[nodiscard]] std::optional<std::int64_t> optional_integer(std::string_view key, std::int64_t min,
                                                              std::int64_t max) const;
   [[nodiscard]] std::optional<std::uint64_t> optional_uint64(std::string_view key) const;
   [[nodiscard]] std::optional<double> optional_number(std::string_view key, double min,
                                                       double max) const;
+  /// Optional number in (0, max]: durations that must be positive.
+  [[nodiscard]] std::optional<double> optional_positive_number(std::string_view key,
+                                                               double max) const;
   [[nodiscard]] std::optional<bool> optional_bool(std::string_view key) const;
   /// Optional string that must be one of `choices`.
   [[nodiscard]] std::optional<std::string> optional_enum(

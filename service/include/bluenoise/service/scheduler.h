@@ -1,0 +1,135 @@
+// SPDX-License-Identifier: MIT
+// The service's job life cycle on a spool, without threads or real time: discovery (scan and
+// inotify hints), claims, poison detection, running, commit/defer/release, recovery of dead
+// instances' claims, deferred-job promotion and the status heartbeat. The server (server.h)
+// drives it from an event loop and runs jobs on oneTBB; tests drive it directly with an
+// in-memory file system and a manual clock.
+//
+// Thread safety: run(), complete() and release() may be called from worker threads while the
+// owner thread calls the rest.
+#pragma once
+
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <unordered_set>
+#include <vector>
+
+#include "bluenoise/service/clock.h"
+#include "bluenoise/service/config.h"
+#include "bluenoise/service/event_log.h"
+#include "bluenoise/service/job_runner.h"
+#include "bluenoise/service/spool.h"
+
+namespace bluenoise::service {
+
+/// A job this instance has claimed and will run.
+struct Claim {
+  std::string name;  ///< file name in the spool ("part-42.json")
+  int attempt = 1;
+  JobTimes times;
+};
+
+/// What this instance has done since it started.
+struct SchedulerCounters {
+  std::size_t succeeded = 0, failed = 0, rejected = 0, deferred = 0, released = 0;
+  std::size_t recovered = 0;  ///< dead instances' claims rolled forward or released
+  std::size_t poisoned = 0;
+  std::size_t duplicates = 0;  ///< claims whose result was already committed
+};
+
+class Scheduler {
+ public:
+  Scheduler(FileSystem& fs, const Clock& clock, const ServiceConfig& config, EventLog& log,
+            std::string spool_root);
+  ~Scheduler();
+
+  /// Creates the layout, takes this instance's lock (throws bluenoise::Error if the spool is not
+  /// writable or the instance id is taken), recovers claims left by dead instances (and by an
+  /// earlier run with the same instance id), removes stale temp files and scans the inbox.
+  void start();
+
+  /// Clean exit: writes the final status.json ("stopped"), removes this instance's empty claim
+  /// folder and its lock.
+  void stop();
+
+  [[nodiscard]] const std::string& instance() const { return worker_.instance; }
+  [[nodiscard]] Spool& spool() { return spool_; }
+
+  /// Full inbox listing into the pending queue (start, inotify overflow, rescan timer).
+  void rescan();
+  /// An inotify hint that `name` appeared in the inbox.
+  void notice(const std::string& name);
+  [[nodiscard]] bool has_pending() const;
+
+  /// Claims up to `capacity` runnable jobs. Entries that are not jobs (bad names, symlinks,
+  /// special files), jobs whose result is already committed, and poison jobs are settled here
+  /// and not returned.
+  [[nodiscard]] std::vector<Claim> claim(std::size_t capacity);
+
+  /// Runs a claimed job (parse, validate, sample, write outputs). Thread-safe.
+  [[nodiscard]] JobRun run(const Claim& claim, CancelFlag cancel);
+  /// Commits a finished run: the result with no-replace, then the job file to done/, failed/
+  /// or rejected/; or, for a transient failure, defers it with backoff. Thread-safe.
+  void complete(const Claim& claim, const JobRun& run);
+  /// Gives a claim back to the inbox without counting the attempt (drain). Thread-safe.
+  void release(const Claim& claim);
+  /// The run to commit for a job stopped by its timeout.
+  [[nodiscard]] JobRun timed_out(const Claim& claim, double timeout_s) const;
+
+  /// Timers: due deferred jobs back to the inbox, dead instances' claims recovered, inbox
+  /// rescan, status heartbeat. `state` goes into status.json ("running", "draining").
+  void maintain(std::string_view state);
+  /// Recovers the claims of instances whose lock is free; returns how many.
+  std::size_t recover_dead_instances();
+  /// Rewrites status.json (and the metrics file when configured).
+  void write_status(std::string_view state);
+  /// Earliest time at which maintain() has something to do.
+  [[nodiscard]] double next_timer() const;
+
+  /// Test and run-to-completion helper: claims and runs jobs one at a time on this thread
+  /// until none is left; returns how many were run.
+  std::size_t process_available();
+
+  [[nodiscard]] SchedulerCounters counters() const;
+
+ private:
+  void settle_without_running(const std::string& name, const JobFailure& failure, int attempt,
+                              const JobTimes& times);
+  void commit_terminal(const std::string& name, const JobRun& run);
+  void roll_forward(const std::string& instance, const std::string& name);
+  void sweep_temp_files();
+  [[nodiscard]] std::optional<std::string> next_pending();
+  void record_stage(std::string_view stage, double ms);
+  [[nodiscard]] nlohmann::json in_flight_json() const;
+  [[nodiscard]] std::string metrics_text(const nlohmann::json& counts, bool disk_low) const;
+
+  FileSystem& fs_;
+  const Clock& clock_;
+  const ServiceConfig& config_;
+  EventLog& log_;
+  Spool spool_;
+  WorkerInfo worker_;
+  std::unique_ptr<FileLock> lock_;
+  double started_at_ = 0.0;
+
+  mutable std::mutex pending_mutex_;  // roll_forward() may notice() from a worker thread
+  std::deque<std::string> pending_;
+  std::unordered_set<std::string> pending_set_;
+
+  double next_rescan_ = 0.0, next_recovery_ = 0.0, next_heartbeat_ = 0.0;
+  double next_deferred_ = 0.0;
+
+  mutable std::mutex mutex_;  // guards the members below
+  SchedulerCounters counters_;
+  std::map<std::string, Claim> in_flight_;
+  std::map<std::string, std::pair<double, std::size_t>, std::less<>> stage_totals_;
+};
+
+/// A new instance id: <host>-<pid>-<random hex>.
+[[nodiscard]] std::string make_instance_id();
+
+}  // namespace bluenoise::service

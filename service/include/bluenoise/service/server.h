@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: MIT
+// `bluenoise serve`: the event loop around the Scheduler. Waits on inotify (a wake-up hint),
+// a signalfd for SIGTERM/SIGINT, an eventfd for finished jobs and the scheduler's timers; runs
+// up to max_concurrent_jobs jobs at once as oneTBB tasks in one arena of `threads` threads (each
+// job isolated, so a job's parallel stages only pick up work of the same job); enforces
+// limits.timeout_s; on a signal stops claiming, drains within drain_timeout_s, gives the rest
+// back to the inbox and exits 0.
+#pragma once
+
+#include <string>
+
+#include "bluenoise/service/config.h"
+
+namespace bluenoise::service {
+
+struct ServeOptions {
+  std::string spool;
+  ServiceConfig config;
+  bool poll = false;  ///< no inotify: discovery by rescans every min(rescan_interval_s, 1 s)
+};
+
+/// Runs until SIGTERM/SIGINT; returns the exit code (0 after a clean drain; 73 if the spool
+/// cannot be created or written, 64 for a bad setting).
+[[nodiscard]] int serve(const ServeOptions& options);
+
+/// `bluenoise healthcheck`: 0 if status.json says an instance is running, its heartbeat is
+/// fresh (3 heartbeat intervals, at least 10 s) and the disk is not low; 1 otherwise. Prints
+/// one line saying why.
+[[nodiscard]] int healthcheck(const std::string& spool);
+
+}  // namespace bluenoise::service

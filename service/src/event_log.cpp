@@ -1,0 +1,77 @@
+// SPDX-License-Identifier: MIT
+#include "bluenoise/service/event_log.h"
+
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <ctime>
+
+#include "bluenoise/errors.h"
+
+namespace bluenoise::service {
+namespace {
+
+std::shared_ptr<spdlog::logger> stderr_logger() {
+  // Not registered globally: several EventLogs (tests) must not collide on a name.
+  return std::make_shared<spdlog::logger>("bluenoise-service",
+                                          std::make_shared<spdlog::sinks::stderr_sink_mt>());
+}
+
+std::string text_value(const nlohmann::json& value) {
+  return value.is_string() ? value.get<std::string>() : value.dump();
+}
+
+}  // namespace
+
+EventLog::EventLog(LogFormat format, std::string_view level)
+    : EventLog(format, level, stderr_logger()) {}
+
+EventLog::EventLog(LogFormat format, std::string_view level,
+                   std::shared_ptr<spdlog::logger> logger)
+    : format_(format), logger_(std::move(logger)) {
+  logger_->set_pattern("%v");  // the line is formatted here, timestamp included
+  logger_->set_level(spdlog::level::from_str(std::string(level)));
+  logger_->flush_on(spdlog::level::trace);
+}
+
+void EventLog::event(spdlog::level::level_enum level, std::string_view name,
+                     const nlohmann::json& fields) {
+  if (!logger_->should_log(level)) return;
+  const double now =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const auto level_name = spdlog::level::to_string_view(level);
+  std::string line;
+  if (format_ == LogFormat::Json) {
+    nlohmann::json object = {{"ts", rfc3339(now)},
+                             {"level", std::string(level_name.data(), level_name.size())},
+                             {"event", name}};
+    for (const auto& [key, value] : fields.items()) object[key] = value;
+    line = object.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  } else {
+    line = rfc3339(now) + " " + std::string(level_name.data(), level_name.size()) + " " +
+           std::string(name);
+    for (const auto& [key, value] : fields.items()) line += " " + key + "=" + text_value(value);
+  }
+  logger_->log(level, "{}", line);
+}
+
+LogFormat parse_log_format(std::string_view text) {
+  if (text == "json") return LogFormat::Json;
+  if (text == "text") return LogFormat::Text;
+  throw Error(ErrorCode::Usage, "log_format must be 'json' or 'text', not '" + std::string(text) +
+                                    "'");
+}
+
+std::string rfc3339(double seconds_since_epoch) {
+  const auto whole = static_cast<std::time_t>(std::floor(seconds_since_epoch));
+  const int millis = static_cast<int>((seconds_since_epoch - static_cast<double>(whole)) * 1000.0);
+  std::tm utc{};
+  gmtime_r(&whole, &utc);
+  char buffer[40];
+  const std::size_t n = std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%S", &utc);
+  std::snprintf(buffer + n, sizeof buffer - n, ".%03dZ", std::min(millis, 999));
+  return buffer;
+}
+
+}  // namespace bluenoise::service

@@ -1,0 +1,547 @@
+// SPDX-License-Identifier: MIT
+// PosixFileSystem: the spool's file-system operations on a real POSIX (Linux) file system.
+//
+// Durability rules followed here: data is fsynced before it is renamed into place, the directory
+// is fsynced after, and a failed fsync is reported and never retried (after a failed fsync the
+// kernel may already have dropped the dirty pages, so a second fsync that "succeeds" proves
+// nothing). Symbolic links are never followed in the last component of a path.
+#include "bluenoise/service/file_system.h"
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <sys/statvfs.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <system_error>
+#include <utility>
+
+#include "bluenoise/errors.h"
+
+#ifndef RENAME_NOREPLACE
+#define RENAME_NOREPLACE (1 << 0)
+#endif
+
+namespace bluenoise::service {
+namespace {
+
+std::string quoted(std::string_view path) {
+  // (Built by append: GCC 12 warns falsely (-Wrestrict) about "'" + std::string.)
+  std::string out;
+  out.reserve(path.size() + 2);
+  out.append(1, '\'').append(path).append(1, '\'');
+  return out;
+}
+
+std::string errno_text(int err) { return std::system_category().message(err); }
+
+bool is_disk_full(int err) { return err == ENOSPC || err == EDQUOT; }
+
+/// Throws bluenoise::Error for `err` while doing `action` ("cannot <action> '<path>': ...").
+/// ENOSPC/EDQUOT are Temporary (disk full, retry later); everything else is `code`.
+[[noreturn]] void fail(int err, std::string_view action, std::string_view path,
+                       ErrorCode code = ErrorCode::Io) {
+  std::string message = "cannot " + std::string(action) + " " + quoted(path) + ": ";
+  if (is_disk_full(err)) {
+    throw Error(ErrorCode::Temporary, message + "disk full (" + errno_text(err) + ")");
+  }
+  throw Error(code, message + errno_text(err));
+}
+
+/// Like fail(), but a missing file (ENOENT) is ErrorCode::InputMissing.
+[[noreturn]] void fail_missing_is_input(int err, std::string_view action, std::string_view path) {
+  fail(err, action, path, err == ENOENT ? ErrorCode::InputMissing : ErrorCode::Io);
+}
+
+std::string_view base_name(std::string_view path) {
+  while (path.size() > 1 && path.back() == '/') path.remove_suffix(1);
+  const std::size_t slash = path.rfind('/');
+  return slash == std::string_view::npos ? path : path.substr(slash + 1);
+}
+
+/// Closes a descriptor once; close errors are only reported by close_checked().
+class Fd {
+ public:
+  explicit Fd(int fd = -1) : fd_(fd) {}
+  Fd(const Fd&) = delete;
+  Fd& operator=(const Fd&) = delete;
+  ~Fd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  [[nodiscard]] int get() const { return fd_; }
+  [[nodiscard]] int release() { return std::exchange(fd_, -1); }
+  void reset(int fd) {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = fd;
+  }
+  /// Closes now and returns 0 or the errno of close(2). Never retried: on Linux the descriptor
+  /// is gone even when close fails.
+  int close_checked() {
+    const int fd = release();
+    if (fd < 0) return 0;
+    return ::close(fd) == 0 ? 0 : errno;
+  }
+
+ private:
+  int fd_;
+};
+
+int open_retry(const char* path, int flags, mode_t mode = 0) {
+  int fd = -1;
+  do {
+    fd = ::open(path, flags, mode);
+  } while (fd < 0 && errno == EINTR);
+  return fd;
+}
+
+/// fsync of a directory so that entries created, renamed or removed in it are durable.
+void fsync_dir(const std::string& dir) {
+  Fd fd(open_retry(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (fd.get() < 0) fail(errno, "open directory", dir);
+  if (::fsync(fd.get()) != 0) fail(errno, "fsync directory", dir);
+  if (const int err = fd.close_checked(); err != 0) fail(err, "close directory", dir);
+}
+
+void fsync_dirs(const std::string& a, const std::string& b) {
+  fsync_dir(a);
+  if (b != a) fsync_dir(b);
+}
+
+/// renameat2(RENAME_NOREPLACE). Returns 0 or errno; EINVAL/ENOSYS mean "not supported here".
+int rename_noreplace(const char* from, const char* to) {
+#ifdef SYS_renameat2
+  if (::syscall(SYS_renameat2, AT_FDCWD, from, AT_FDCWD, to, RENAME_NOREPLACE) == 0) return 0;
+  return errno;
+#else
+  (void)from;
+  (void)to;
+  return ENOSYS;
+#endif
+}
+
+bool unsupported(int err) { return err == EINVAL || err == ENOSYS; }
+
+EntryKind kind_of(mode_t mode) {
+  if (S_ISREG(mode)) return EntryKind::Regular;
+  if (S_ISDIR(mode)) return EntryKind::Directory;
+  if (S_ISLNK(mode)) return EntryKind::Symlink;
+  return EntryKind::Other;
+}
+
+/// Unique temp-file names within this process; the pid separates processes.
+std::atomic<std::uint64_t> temp_counter{0};
+
+/// Removes a temp file on scope exit unless disarmed.
+class TempFileGuard {
+ public:
+  explicit TempFileGuard(std::string path) : path_(std::move(path)) {}
+  TempFileGuard(const TempFileGuard&) = delete;
+  TempFileGuard& operator=(const TempFileGuard&) = delete;
+  ~TempFileGuard() {
+    if (armed_) ::unlink(path_.c_str());
+  }
+  void disarm() { armed_ = false; }
+  [[nodiscard]] const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  bool armed_ = true;
+};
+
+/// Recursively empties and removes the directory `name` inside `parent_fd` (or at `name` when
+/// parent_fd is AT_FDCWD), never following symbolic links. `shown` is the path for messages.
+void remove_tree_at(int parent_fd, const std::string& name, const std::string& shown) {
+  struct stat st {};
+  if (::fstatat(parent_fd, name.c_str(), &st, AT_SYMLINK_NOFOLLOW) != 0) {
+    if (errno == ENOENT) return;
+    fail(errno, "inspect", shown);
+  }
+  if (!S_ISDIR(st.st_mode)) {
+    if (::unlinkat(parent_fd, name.c_str(), 0) != 0 && errno != ENOENT)
+      fail(errno, "remove", shown);
+    return;
+  }
+  int raw = -1;
+  do {
+    raw = ::openat(parent_fd, name.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+  } while (raw < 0 && errno == EINTR);
+  if (raw < 0) {
+    if (errno == ENOENT) return;
+    fail(errno, "open directory", shown);
+  }
+  DIR* dir = ::fdopendir(raw);
+  if (dir == nullptr) {
+    const int err = errno;
+    ::close(raw);
+    fail(err, "open directory", shown);
+  }
+  std::vector<std::string> names;
+  for (;;) {
+    errno = 0;
+    const dirent* entry = ::readdir(dir);
+    if (entry == nullptr) {
+      if (errno != 0) {
+        const int err = errno;
+        ::closedir(dir);
+        fail(err, "read directory", shown);
+      }
+      break;
+    }
+    const std::string_view child = entry->d_name;
+    if (child != "." && child != "..") names.emplace_back(child);
+  }
+  try {
+    for (const std::string& child : names) remove_tree_at(::dirfd(dir), child, join(shown, child));
+  } catch (...) {
+    ::closedir(dir);
+    throw;
+  }
+  ::closedir(dir);
+  if (::unlinkat(parent_fd, name.c_str(), AT_REMOVEDIR) != 0 && errno != ENOENT) {
+    fail(errno, "remove directory", shown);
+  }
+}
+
+class PosixFileLock final : public FileLock {
+ public:
+  explicit PosixFileLock(int fd) : fd_(fd) {}
+  PosixFileLock(const PosixFileLock&) = delete;
+  PosixFileLock& operator=(const PosixFileLock&) = delete;
+  ~PosixFileLock() override { ::close(fd_); }  // closing the last descriptor releases the flock
+
+ private:
+  int fd_;
+};
+
+}  // namespace
+
+std::string join(std::string_view a, std::string_view b) {
+  if (a.empty()) return std::string(b);
+  if (b.empty()) return std::string(a);
+  std::string out(a);
+  if (out.back() != '/') out += '/';
+  out += b;
+  return out;
+}
+
+std::string parent_dir(std::string_view path) {
+  while (path.size() > 1 && path.back() == '/') path.remove_suffix(1);
+  const std::size_t slash = path.rfind('/');
+  if (slash == std::string_view::npos) return ".";
+  std::string_view dir = path.substr(0, slash);
+  while (dir.size() > 1 && dir.back() == '/') dir.remove_suffix(1);
+  return dir.empty() ? "/" : std::string(dir);
+}
+
+std::vector<DirEntry> PosixFileSystem::list(const std::string& dir) {
+  std::vector<DirEntry> entries;
+  const int raw = open_retry(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (raw < 0) {
+    if (errno == ENOENT) return entries;
+    fail(errno, "list directory", dir);
+  }
+  DIR* d = ::fdopendir(raw);
+  if (d == nullptr) {
+    const int err = errno;
+    ::close(raw);
+    fail(err, "list directory", dir);
+  }
+  for (;;) {
+    errno = 0;
+    const dirent* entry = ::readdir(d);
+    if (entry == nullptr) {
+      if (errno != 0) {
+        const int err = errno;
+        ::closedir(d);
+        fail(err, "list directory", dir);
+      }
+      break;
+    }
+    const std::string_view name = entry->d_name;
+    if (name == "." || name == "..") continue;
+    struct stat st {};
+    if (::fstatat(::dirfd(d), entry->d_name, &st, AT_SYMLINK_NOFOLLOW) != 0) {
+      if (errno == ENOENT) continue;  // removed (or renamed away) since readdir: not there
+      const int err = errno;
+      ::closedir(d);
+      fail(err, "inspect", join(dir, name));
+    }
+    entries.push_back({std::string(name), kind_of(st.st_mode)});
+  }
+  ::closedir(d);
+  std::sort(entries.begin(), entries.end(),
+            [](const DirEntry& x, const DirEntry& y) { return x.name < y.name; });
+  return entries;
+}
+
+EntryKind PosixFileSystem::kind(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT || errno == ENOTDIR) return EntryKind::Missing;
+    fail(errno, "inspect", path);
+  }
+  return kind_of(st.st_mode);
+}
+
+void PosixFileSystem::make_dirs(const std::string& dir) {
+  if (dir.empty()) throw Error(ErrorCode::Io, "cannot create a directory with an empty name");
+  std::string prefix;
+  if (dir.front() == '/') prefix = "/";
+  std::size_t pos = 0;
+  while (pos < dir.size()) {
+    std::size_t end = dir.find('/', pos);
+    if (end == std::string::npos) end = dir.size();
+    const std::string_view component = std::string_view(dir).substr(pos, end - pos);
+    pos = end + 1;
+    if (component.empty()) continue;  // "a//b", leading or trailing '/'
+    const std::string parent = prefix.empty() ? "." : prefix;
+    prefix = join(prefix, component);
+    for (int attempt = 0;; ++attempt) {
+      struct stat st {};
+      if (::lstat(prefix.c_str(), &st) == 0) {
+        if (S_ISDIR(st.st_mode)) break;
+        if (S_ISLNK(st.st_mode)) {
+          throw Error(ErrorCode::Io, "cannot create directory " + quoted(dir) + ": " +
+                                         quoted(prefix) + " is a symbolic link");
+        }
+        throw Error(ErrorCode::Io, "cannot create directory " + quoted(dir) + ": " +
+                                       quoted(prefix) + " exists and is not a directory");
+      }
+      if (errno != ENOENT) fail(errno, "create directory", prefix);
+      if (::mkdir(prefix.c_str(), 0755) == 0) {
+        fsync_dir(parent);
+        break;
+      }
+      // EEXIST: created concurrently; look again what it is (once).
+      if (errno != EEXIST || attempt > 0) fail(errno, "create directory", prefix);
+    }
+  }
+}
+
+std::string PosixFileSystem::read(const std::string& path, std::size_t max_bytes) {
+  // O_NONBLOCK: opening a FIFO must not wait for a writer; it is rejected by fstat below.
+  Fd fd(open_retry(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK));
+  if (fd.get() < 0) {
+    const int err = errno;
+    if (err == ELOOP) {
+      throw Error(ErrorCode::InvalidInput,
+                  quoted(path) + " is a symbolic link, not a regular file");
+    }
+    if (err == ENXIO) {  // a socket or a device without a driver
+      throw Error(ErrorCode::InvalidInput, quoted(path) + " is not a regular file");
+    }
+    fail_missing_is_input(err, "open", path);
+  }
+  struct stat st {};
+  if (::fstat(fd.get(), &st) != 0) fail(errno, "inspect", path);
+  if (!S_ISREG(st.st_mode)) {
+    throw Error(ErrorCode::InvalidInput, quoted(path) + " is not a regular file");
+  }
+  const auto too_large = [&] {
+    return Error(ErrorCode::InvalidInput,
+                 quoted(path) + " is larger than " + std::to_string(max_bytes) + " bytes");
+  };
+  if (static_cast<std::uint64_t>(st.st_size) > max_bytes) throw too_large();
+  // Read up to max_bytes + 1 so that a file that grew after fstat is still caught.
+  const std::size_t cap = max_bytes == SIZE_MAX ? max_bytes : max_bytes + 1;
+  std::string data;
+  data.resize(static_cast<std::size_t>(st.st_size) + 1);
+  std::size_t used = 0;
+  for (;;) {
+    if (used == data.size()) {
+      if (used > max_bytes) throw too_large();
+      data.resize(std::min(cap, std::max<std::size_t>(used * 2, 4096)));
+    }
+    const ssize_t n = ::read(fd.get(), data.data() + used, data.size() - used);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail(errno, "read", path);
+    }
+    if (n == 0) break;
+    used += static_cast<std::size_t>(n);
+  }
+  if (used > max_bytes) throw too_large();
+  data.resize(used);
+  return data;
+}
+
+bool PosixFileSystem::write_atomic(const std::string& path, std::string_view bytes,
+                                   bool no_replace) {
+  const std::string dir = parent_dir(path);
+  const std::string base(base_name(path));
+  if (base.empty() || base == "." || base == ".." || base == "/") {
+    throw Error(ErrorCode::CannotCreateOutput,
+                "cannot write " + quoted(path) + ": not a file name");
+  }
+
+  // 1. Create a fresh temp file next to the destination.
+  Fd fd;
+  std::string temp;
+  for (int attempt = 0;; ++attempt) {
+    temp = join(dir, "." + base + ".tmp-" + std::to_string(::getpid()) + "-" +
+                         std::to_string(temp_counter.fetch_add(1)));
+    fd.reset(open_retry(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
+    if (fd.get() >= 0) break;
+    const int err = errno;
+    if (err == EEXIST && attempt < 16) continue;  // a stale temp of an earlier process
+    if (err == ENOENT || err == ENOTDIR) {
+      throw Error(ErrorCode::CannotCreateOutput, "cannot write " + quoted(path) + ": directory " +
+                                                     quoted(dir) + " does not exist (" +
+                                                     errno_text(err) + ")");
+    }
+    fail(err, "create temporary file " + quoted(temp) + " for", path);
+  }
+  TempFileGuard guard(temp);
+
+  // 2. Write everything, 3. fsync (never retried), 4. close (errors count).
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd.get(), bytes.data() + done, bytes.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail(errno, "write", path);
+    }
+    if (n == 0) fail(EIO, "write", path);
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd.get()) != 0) fail(errno, "fsync", path);
+  if (const int err = fd.close_checked(); err != 0) fail(err, "close", path);
+
+  // 5. Publish.
+  if (!no_replace) {
+    if (::rename(temp.c_str(), path.c_str()) != 0) {
+      const int err = errno;
+      fail(err, "rename " + quoted(temp) + " to", path,
+           err == ENOENT || err == ENOTDIR ? ErrorCode::CannotCreateOutput : ErrorCode::Io);
+    }
+    guard.disarm();
+  } else {
+    int err = rename_noreplace(temp.c_str(), path.c_str());
+    if (unsupported(err)) {
+      // No renameat2 here (old kernel, NFS...): link(2) fails with EEXIST atomically too.
+      err = ::link(temp.c_str(), path.c_str()) == 0 ? 0 : errno;
+      if (err == 0) {
+        ::unlink(temp.c_str());  // before the directory fsync, so that its removal is durable too
+        guard.disarm();
+      }
+    } else if (err == 0) {
+      guard.disarm();
+    }
+    if (err == EEXIST) return false;  // guard removes the temp file
+    if (err != 0) {
+      fail(err, "rename " + quoted(temp) + " to", path,
+           err == ENOENT || err == ENOTDIR ? ErrorCode::CannotCreateOutput : ErrorCode::Io);
+    }
+  }
+
+  // 6. Make the new directory entry durable.
+  try {
+    fsync_dir(dir);
+  } catch (...) {
+    // A no-replace publication is undone so that "nothing is left behind" holds and a retry can
+    // commit again; a replacing one cannot be undone (the old file is gone already).
+    if (no_replace) ::unlink(path.c_str());
+    throw;
+  }
+  return true;
+}
+
+bool PosixFileSystem::rename(const std::string& from, const std::string& to, bool no_replace) {
+  int err = 0;
+  if (!no_replace) {
+    err = ::rename(from.c_str(), to.c_str()) == 0 ? 0 : errno;
+  } else {
+    err = rename_noreplace(from.c_str(), to.c_str());
+    if (unsupported(err)) {
+      err = ::link(from.c_str(), to.c_str()) == 0 ? 0 : errno;
+      if (err == 0 && ::unlink(from.c_str()) != 0) {
+        err = errno;
+        // ENOENT: someone else moved `from` meanwhile; they won, so undo our link.
+        ::unlink(to.c_str());
+        if (err == ENOENT) return false;
+        fail(err, "remove", from);
+      }
+    }
+  }
+  if (err == EEXIST && no_replace) return false;
+  if (err == ENOENT && kind(from) == EntryKind::Missing) return false;
+  if (err != 0) fail(err, "rename " + quoted(from) + " to", to);
+  fsync_dirs(parent_dir(from), parent_dir(to));
+  return true;
+}
+
+void PosixFileSystem::remove(const std::string& path) {
+  if (::unlink(path.c_str()) == 0) return;
+  int err = errno;
+  if (err == ENOENT) return;
+  if (err == EISDIR || err == EPERM) {
+    if (::rmdir(path.c_str()) == 0) return;
+    if (errno == ENOENT) return;
+    if (errno != ENOTDIR) err = errno;  // ENOTDIR: it was not a directory; report unlink's error
+  }
+  fail(err, "remove", path);
+}
+
+void PosixFileSystem::remove_tree(const std::string& path) { remove_tree_at(AT_FDCWD, path, path); }
+
+double PosixFileSystem::mtime(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) fail_missing_is_input(errno, "inspect", path);
+  return static_cast<double>(st.st_mtim.tv_sec) + static_cast<double>(st.st_mtim.tv_nsec) * 1e-9;
+}
+
+void PosixFileSystem::set_mtime(const std::string& path, double seconds) {
+  if (!std::isfinite(seconds)) {
+    throw Error(ErrorCode::Internal,
+                "cannot set the modification time of " + quoted(path) + ": time is not finite");
+  }
+  const double whole = std::floor(seconds);
+  auto nanos = static_cast<long>(std::llround((seconds - whole) * 1e9));
+  auto secs = static_cast<time_t>(whole);
+  if (nanos >= 1'000'000'000L) {
+    nanos -= 1'000'000'000L;
+    ++secs;
+  }
+  struct timespec times[2] = {};
+  times[0].tv_sec = 0;
+  times[0].tv_nsec = UTIME_OMIT;  // access time unchanged
+  times[1].tv_sec = secs;
+  times[1].tv_nsec = nanos;
+  if (::utimensat(AT_FDCWD, path.c_str(), times, AT_SYMLINK_NOFOLLOW) != 0) {
+    fail_missing_is_input(errno, "set the modification time of", path);
+  }
+}
+
+std::unique_ptr<FileLock> PosixFileSystem::try_lock(const std::string& path) {
+  Fd fd(open_retry(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644));
+  if (fd.get() < 0) fail(errno, "open lock file", path);
+  int rc = 0;
+  do {
+    rc = ::flock(fd.get(), LOCK_EX | LOCK_NB);
+  } while (rc != 0 && errno == EINTR);
+  if (rc != 0) {
+    if (errno == EWOULDBLOCK) return nullptr;
+    fail(errno, "lock", path);
+  }
+  return std::make_unique<PosixFileLock>(fd.release());
+}
+
+std::uint64_t PosixFileSystem::free_bytes(const std::string& dir) {
+  struct statvfs st {};
+  int rc = 0;
+  do {
+    rc = ::statvfs(dir.c_str(), &st);
+  } while (rc != 0 && errno == EINTR);
+  if (rc != 0) fail_missing_is_input(errno, "query free space of", dir);
+  return static_cast<std::uint64_t>(st.f_bavail) * static_cast<std::uint64_t>(st.f_frsize);
+}
+
+}  // namespace bluenoise::service

@@ -1,0 +1,481 @@
+// SPDX-License-Identifier: MIT
+#include "bluenoise/service/scheduler.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "bluenoise/errors.h"
+#include "bluenoise/service/job.h"
+
+namespace bluenoise::service {
+namespace {
+
+constexpr double kNever = std::numeric_limits<double>::infinity();
+
+bool is_temp_file(std::string_view name) {
+  return name.starts_with('.') && name.find(".tmp-") != std::string_view::npos;
+}
+
+}  // namespace
+
+std::string make_instance_id() {
+  char host[65] = {};
+  gethostname(host, sizeof host - 1);
+  std::string id;
+  for (const char* c = host; *c != '\0'; ++c)
+    id += (std::isalnum(static_cast<unsigned char>(*c)) || *c == '-' || *c == '.') ? *c : '_';
+  std::random_device device;
+  char suffix[16];
+  std::snprintf(suffix, sizeof suffix, "%06x", device() & 0xffffffu);
+  return (id.empty() ? "host" : id) + "-" + std::to_string(getpid()) + "-" + suffix;
+}
+
+Scheduler::Scheduler(FileSystem& fs, const Clock& clock, const ServiceConfig& config,
+                     EventLog& log, std::string spool_root)
+    : fs_(fs),
+      clock_(clock),
+      config_(config),
+      log_(log),
+      spool_(fs, std::move(spool_root)),
+      worker_(this_worker(config.instance_id.empty() ? make_instance_id() : config.instance_id)) {}
+
+Scheduler::~Scheduler() = default;
+
+void Scheduler::start() {
+  spool_.create_layout();
+  fs_.make_dirs(spool_.claimed(instance()));
+  lock_ = fs_.try_lock(spool_.lock_file(instance()));
+  if (!lock_)
+    throw Error(ErrorCode::Usage, "instance id '" + instance() + "' is already running on " +
+                                      spool_.root());
+  started_at_ = clock_.now();
+  log_.info("instance_started", {{"instance", instance()},
+                                 {"spool", spool_.root()},
+                                 {"pid", worker_.pid},
+                                 {"version", worker_.version}});
+  // An earlier run under the same id died with these claims.
+  for (const DirEntry& e : fs_.list(spool_.claimed(instance())))
+    if (e.kind != EntryKind::Directory && !e.name.starts_with('.')) roll_forward(instance(), e.name);
+  recover_dead_instances();
+  sweep_temp_files();
+  double due = kNever;
+  spool_.promote_deferred(started_at_, due);
+  next_deferred_ = due;
+  rescan();
+  const double now = clock_.now();
+  next_recovery_ = now + config_.stale_check_interval_s;
+  next_heartbeat_ = now;  // first status.json right away
+}
+
+void Scheduler::stop() {
+  write_status("stopped");
+  if (fs_.list(spool_.claimed(instance())).empty()) fs_.remove(spool_.claimed(instance()));
+  fs_.remove(spool_.lock_file(instance()));
+  lock_.reset();
+  log_.info("instance_stopped", {{"instance", instance()}});
+}
+
+void Scheduler::sweep_temp_files() {
+  for (const std::string& dir : {spool_.root(), spool_.results(), spool_.inbox()})
+    for (const DirEntry& e : fs_.list(dir))
+      if (e.kind == EntryKind::Regular && is_temp_file(e.name)) fs_.remove(join(dir, e.name));
+}
+
+void Scheduler::rescan() {
+  const std::vector<InboxEntry> entries = spool_.scan_inbox();
+  std::scoped_lock lock(pending_mutex_);
+  for (const InboxEntry& e : entries)
+    if (pending_set_.insert(e.name).second) pending_.push_back(e.name);
+  next_rescan_ = clock_.now() + config_.rescan_interval_s;
+}
+
+void Scheduler::notice(const std::string& name) {
+  if (name.starts_with('.')) return;
+  std::scoped_lock lock(pending_mutex_);
+  if (pending_set_.insert(name).second) pending_.push_back(name);
+}
+
+bool Scheduler::has_pending() const {
+  std::scoped_lock lock(pending_mutex_);
+  return !pending_.empty();
+}
+
+std::optional<std::string> Scheduler::next_pending() {
+  std::scoped_lock lock(pending_mutex_);
+  if (pending_.empty()) return std::nullopt;
+  std::string name = std::move(pending_.front());
+  pending_.pop_front();
+  pending_set_.erase(name);
+  return name;
+}
+
+std::vector<Claim> Scheduler::claim(std::size_t capacity) {
+  std::vector<Claim> claims;
+  while (claims.size() < capacity) {
+    const std::optional<std::string> next = next_pending();
+    if (!next) break;
+    const std::string& name = *next;
+    const std::string inbox_path = join(spool_.inbox(), name);
+    const EntryKind kind = fs_.kind(inbox_path);
+    if (kind == EntryKind::Missing || kind == EntryKind::Directory) continue;
+    std::optional<double> enqueued;
+    if (kind == EntryKind::Regular) enqueued = fs_.mtime(inbox_path);
+    if (!spool_.claim(instance(), name)) continue;  // another instance was faster
+    JobTimes times{enqueued, clock_.now()};
+
+    if (kind != EntryKind::Regular) {
+      settle_without_running(name,
+                             {FailureKind::NotAJob,
+                              "inbox/" + name + " is not a regular file (" +
+                                  (kind == EntryKind::Symlink ? "a symbolic link, not followed"
+                                                              : "a special file") +
+                                  ")"},
+                             1, times);
+      continue;
+    }
+    if (!job_id_from_file_name(name)) {
+      settle_without_running(
+          name,
+          {FailureKind::NotAJob, "inbox/" + name +
+                                     ": not a job file name (want <job_id>.json with job_id "
+                                     "made of [A-Za-z0-9._-], at most 128 characters)"},
+          1, times);
+      continue;
+    }
+    if (spool_.committed_status(name)) {  // committed before: roll forward, never run twice
+      roll_forward(instance(), name);
+      std::scoped_lock lock(mutex_);
+      ++counters_.duplicates;
+      continue;
+    }
+    const Spool::Attempts attempts = spool_.attempts(name);
+    if (attempts.crashed >= config_.max_attempts) {
+      std::string list;
+      for (const std::string& a : attempts.crashed_names) list += (list.empty() ? "" : ", ") + a;
+      settle_without_running(name,
+                             {FailureKind::Poison,
+                              name + ": the worker died during " +
+                                  std::to_string(attempts.crashed) + " attempts (" + list +
+                                  " under work/" + name + "/); max_attempts is " +
+                                  std::to_string(config_.max_attempts)},
+                             attempts.next, times);
+      std::scoped_lock lock(mutex_);
+      ++counters_.poisoned;
+      continue;
+    }
+    Claim c{name, attempts.next, times};
+    spool_.begin_attempt(name, c.attempt,
+                         nlohmann::json{{"instance", instance()},
+                                        {"pid", worker_.pid},
+                                        {"host", worker_.host},
+                                        {"claimed", rfc3339(times.claimed)}}
+                             .dump());
+    log_.info("job_claimed",
+              {{"job", name},
+               {"attempt", c.attempt},
+               {"queue_wait_ms", enqueued ? std::max(0.0, times.claimed - *enqueued) * 1e3 : 0.0}});
+    {
+      std::scoped_lock lock(mutex_);
+      in_flight_[name] = c;
+    }
+    claims.push_back(std::move(c));
+  }
+  return claims;
+}
+
+JobRun Scheduler::run(const Claim& claim, CancelFlag cancel) {
+  log_.info("job_started", {{"job", claim.name}, {"attempt", claim.attempt}});
+  const JobContext context{
+      .fs = fs_,
+      .config = config_,
+      .worker = worker_,
+      .cancel = cancel,
+      .on_stage =
+          [&](std::string_view stage, double ms) {
+            log_.info("job_stage", {{"job", claim.name}, {"stage", stage}, {"ms", ms}});
+            record_stage(stage, ms);
+          },
+  };
+  return run_job(context, join(spool_.claimed(instance()), claim.name), claim.name, claim.attempt,
+                 claim.times);
+}
+
+void Scheduler::complete(const Claim& claim, const JobRun& run) {
+  try {
+    if (run.disposition == Disposition::Deferred) {
+      const Spool::Attempts attempts = spool_.attempts(claim.name);
+      const double backoff =
+          std::min(config_.backoff_max_s,
+                   config_.backoff_initial_s * std::pow(2.0, std::max(0, attempts.deferred)));
+      const double due = clock_.now() + backoff;
+      spool_.mark_deferred(claim.name, claim.attempt, run.result.dump());
+      spool_.defer(instance(), claim.name, due);
+      log_.warn("job_deferred", {{"job", claim.name},
+                                 {"attempt", claim.attempt},
+                                 {"code", failure_code(run.failure->kind)},
+                                 {"message", run.failure->message},
+                                 {"retry_in_s", backoff}});
+      std::scoped_lock lock(mutex_);
+      ++counters_.deferred;
+      next_deferred_ = std::min(next_deferred_, due);
+      in_flight_.erase(claim.name);
+      return;
+    }
+    commit_terminal(claim.name, run);
+  } catch (const Error& e) {
+    // The commit itself failed (disk full, I/O): nothing was published, so the job is deferred
+    // if it can be, or left claimed for recovery.
+    log_.error("commit_failed", {{"job", claim.name}, {"message", e.what()}});
+    try {
+      spool_.defer(instance(), claim.name, clock_.now() + config_.backoff_initial_s);
+    } catch (const Error& again) {
+      log_.error("defer_failed", {{"job", claim.name}, {"message", again.what()}});
+    }
+  }
+  std::scoped_lock lock(mutex_);
+  in_flight_.erase(claim.name);
+}
+
+void Scheduler::commit_terminal(const std::string& name, const JobRun& run) {
+  if (!spool_.commit_result(name, run.result.dump(2) + "\n")) {
+    log_.warn("result_exists", {{"job", name}});
+    roll_forward(instance(), name);
+    return;
+  }
+  spool_.finish(instance(), name, run.disposition);
+  spool_.clear_work(name);
+  nlohmann::json fields = {{"job", name},
+                           {"status", run.result.value("status", "")},
+                           {"attempt", run.result.value("attempt", 0)},
+                           {"samples", run.samples}};
+  if (run.result.contains("timings_ms")) fields["ms"] = run.result["timings_ms"].value("total", 0.0);
+  if (run.failure) {
+    fields["code"] = failure_code(run.failure->kind);
+    fields["message"] = run.failure->message;
+    log_.warn("job_failed", fields);
+  } else {
+    log_.info("job_committed", fields);
+  }
+  std::scoped_lock lock(mutex_);
+  switch (run.disposition) {
+    case Disposition::Done: ++counters_.succeeded; break;
+    case Disposition::Rejected: ++counters_.rejected; break;
+    default: ++counters_.failed; break;
+  }
+}
+
+void Scheduler::settle_without_running(const std::string& name, const JobFailure& failure,
+                                       int attempt, const JobTimes& times) {
+  JobRun run;
+  run.disposition = disposition(failure.kind);
+  run.failure = failure;
+  run.job_id = job_id_from_file_name(name).value_or(name);
+  run.result = failure_result(run.job_id, failure, attempt, worker_, times, clock_.now());
+  if (!spool_.commit_result(name, run.result.dump(2) + "\n")) {
+    roll_forward(instance(), name);
+    return;
+  }
+  spool_.finish(instance(), name, run.disposition);
+  log_.warn("job_failed", {{"job", name},
+                           {"status", run.result["status"]},
+                           {"code", failure_code(failure.kind)},
+                           {"message", failure.message}});
+  std::scoped_lock lock(mutex_);
+  if (run.disposition == Disposition::Rejected)
+    ++counters_.rejected;
+  else
+    ++counters_.failed;
+}
+
+void Scheduler::release(const Claim& claim) {
+  spool_.drop_attempt(claim.name, claim.attempt);
+  spool_.release(instance(), claim.name);
+  log_.info("job_released", {{"job", claim.name}, {"attempt", claim.attempt}});
+  std::scoped_lock lock(mutex_);
+  ++counters_.released;
+  in_flight_.erase(claim.name);
+}
+
+JobRun Scheduler::timed_out(const Claim& claim, double timeout_s) const {
+  JobRun run;
+  run.disposition = Disposition::Failed;
+  run.failure = JobFailure{FailureKind::Timeout, claim.name + ": stopped after limits.timeout_s = " +
+                                                     std::to_string(timeout_s) + " s"};
+  run.job_id = job_id_from_file_name(claim.name).value_or(claim.name);
+  run.result =
+      failure_result(run.job_id, *run.failure, claim.attempt, worker_, claim.times, clock_.now());
+  return run;
+}
+
+/// A claim whose result is committed moves to the result's folder; otherwise it goes back to
+/// the inbox (its attempt folder stays and counts as a crash).
+void Scheduler::roll_forward(const std::string& owner, const std::string& name) {
+  const std::optional<std::string> status = spool_.committed_status(name);
+  if (status) {
+    spool_.finish(owner, name, disposition_of_status(*status));
+    spool_.clear_work(name);
+  } else {
+    spool_.release(owner, name);
+    notice(name);
+  }
+  log_.info("job_recovered", {{"job", name},
+                              {"from_instance", owner},
+                              {"action", status ? "rolled_forward" : "released"}});
+  std::scoped_lock lock(mutex_);
+  ++counters_.recovered;
+}
+
+std::size_t Scheduler::recover_dead_instances() {
+  std::size_t recovered = 0;
+  for (const DirEntry& owner : fs_.list(join(spool_.root(), "claimed"))) {
+    if (owner.kind != EntryKind::Directory || owner.name == instance()) continue;
+    const std::unique_ptr<FileLock> lock = fs_.try_lock(spool_.lock_file(owner.name));
+    if (!lock) continue;  // alive
+    for (const DirEntry& e : fs_.list(spool_.claimed(owner.name))) {
+      if (e.kind == EntryKind::Directory || e.name.starts_with('.')) continue;
+      roll_forward(owner.name, e.name);
+      ++recovered;
+    }
+    if (fs_.list(spool_.claimed(owner.name)).empty()) fs_.remove(spool_.claimed(owner.name));
+    fs_.remove(spool_.lock_file(owner.name));
+  }
+  next_recovery_ = clock_.now() + config_.stale_check_interval_s;
+  return recovered;
+}
+
+void Scheduler::maintain(std::string_view state) {
+  const double now = clock_.now();
+  if (now >= next_deferred_) {
+    double due = kNever;
+    if (spool_.promote_deferred(now, due) > 0) rescan();
+    std::scoped_lock lock(mutex_);
+    next_deferred_ = due;
+  }
+  if (now >= next_recovery_) recover_dead_instances();
+  if (now >= next_rescan_) rescan();
+  if (now >= next_heartbeat_) write_status(state);
+}
+
+double Scheduler::next_timer() const {
+  std::scoped_lock lock(mutex_);
+  return std::min({next_rescan_, next_recovery_, next_heartbeat_, next_deferred_});
+}
+
+void Scheduler::record_stage(std::string_view stage, double ms) {
+  std::scoped_lock lock(mutex_);
+  auto it = stage_totals_.find(stage);
+  if (it == stage_totals_.end()) it = stage_totals_.emplace(std::string(stage), std::pair{0.0, std::size_t{0}}).first;
+  it->second.first += ms;
+  ++it->second.second;
+}
+
+nlohmann::json Scheduler::in_flight_json() const {
+  nlohmann::json jobs = nlohmann::json::array();
+  std::scoped_lock lock(mutex_);
+  for (const auto& [name, c] : in_flight_)
+    jobs.push_back({{"job", name}, {"attempt", c.attempt}, {"claimed", rfc3339(c.times.claimed)}});
+  return jobs;
+}
+
+SchedulerCounters Scheduler::counters() const {
+  std::scoped_lock lock(mutex_);
+  return counters_;
+}
+
+void Scheduler::write_status(std::string_view state) {
+  const double now = clock_.now();
+  next_heartbeat_ = now + config_.heartbeat_interval_s;
+  try {
+    const std::uint64_t free_output = fs_.free_bytes(config_.output_root);
+    const std::uint64_t free_spool = fs_.free_bytes(spool_.root());
+    const bool disk_low =
+        std::min(free_output, free_spool) < config_.min_free_bytes;
+    const nlohmann::json counts = spool_.counts();
+    const SchedulerCounters c = counters();
+    const nlohmann::json status = {
+        {"schema_version", 1},
+        {"instance", instance()},
+        {"host", worker_.host},
+        {"pid", worker_.pid},
+        {"version", worker_.version},
+        {"state", state},
+        {"started_at", rfc3339(started_at_)},
+        {"updated_at", rfc3339(now)},
+        {"updated_at_s", now},
+        {"heartbeat_interval_s", config_.heartbeat_interval_s},
+        {"spool", counts},
+        {"in_flight", in_flight_json()},
+        {"processed",
+         {{"succeeded", c.succeeded},
+          {"failed", c.failed},
+          {"rejected", c.rejected},
+          {"deferred", c.deferred},
+          {"released", c.released},
+          {"recovered", c.recovered},
+          {"poisoned", c.poisoned},
+          {"duplicates", c.duplicates}}},
+        {"conditions",
+         {{"disk_low", disk_low},
+          {"free_bytes_output", free_output},
+          {"free_bytes_spool", free_spool},
+          {"min_free_bytes", config_.min_free_bytes}}}};
+    fs_.write_atomic(spool_.status_file(), status.dump(2) + "\n", false);
+    if (!config_.metrics_file.empty())
+      fs_.write_atomic(config_.metrics_file, metrics_text(counts, disk_low), false);
+  } catch (const Error& e) {
+    log_.error("status_write_failed", {{"message", e.what()}});
+  }
+}
+
+std::string Scheduler::metrics_text(const nlohmann::json& counts, bool disk_low) const {
+  const SchedulerCounters c = counters();
+  std::string text =
+      "# HELP bluenoise_jobs_total Jobs this instance finished, by outcome.\n"
+      "# TYPE bluenoise_jobs_total counter\n";
+  for (const auto& [status, n] : {std::pair<const char*, std::size_t>{"succeeded", c.succeeded},
+                                  {"failed", c.failed},
+                                  {"rejected", c.rejected},
+                                  {"deferred", c.deferred},
+                                  {"released", c.released},
+                                  {"poisoned", c.poisoned}})
+    text += "bluenoise_jobs_total{outcome=\"" + std::string(status) + "\"} " + std::to_string(n) +
+            "\n";
+  text +=
+      "# HELP bluenoise_spool_jobs Job files per spool folder.\n"
+      "# TYPE bluenoise_spool_jobs gauge\n";
+  for (const auto& [folder, n] : counts.items())
+    text += "bluenoise_spool_jobs{folder=\"" + folder + "\"} " + n.dump() + "\n";
+  text +=
+      "# HELP bluenoise_stage_seconds Time spent per pipeline stage.\n"
+      "# TYPE bluenoise_stage_seconds summary\n";
+  {
+    std::scoped_lock lock(mutex_);
+    for (const auto& [stage, total] : stage_totals_) {
+      text += "bluenoise_stage_seconds_sum{stage=\"" + stage + "\"} " +
+              std::to_string(total.first / 1e3) + "\n";
+      text += "bluenoise_stage_seconds_count{stage=\"" + stage + "\"} " +
+              std::to_string(total.second) + "\n";
+    }
+    text += "# TYPE bluenoise_jobs_in_flight gauge\nbluenoise_jobs_in_flight " +
+            std::to_string(in_flight_.size()) + "\n";
+  }
+  text += "# TYPE bluenoise_disk_low gauge\nbluenoise_disk_low " +
+          std::string(disk_low ? "1" : "0") + "\n";
+  return text;
+}
+
+std::size_t Scheduler::process_available() {
+  std::size_t n = 0;
+  for (;;) {
+    std::vector<Claim> claims = claim(1);
+    if (claims.empty()) return n;
+    complete(claims[0], run(claims[0], {}));
+    ++n;
+  }
+}
+
+}  // namespace bluenoise::service
