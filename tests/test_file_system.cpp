@@ -4,6 +4,8 @@
 // the POSIX-only behaviour (symlinks, FIFOs, cross-process locks) and the memory-only helpers.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sched.h>
+#include <sys/mount.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -502,6 +504,59 @@ TEST_F(PosixOnly, LockConflictsAcrossProcessesToo) {
   EXPECT_EQ(child_can_lock(), 3);  // held by us
   held.reset();
   EXPECT_EQ(child_can_lock(), 0);  // released
+}
+
+/// In a forked child: new user + mount namespace, a 64 KiB tmpfs on `dir`, then a write that
+/// cannot fit. Exit codes: 0 ok, 77 no namespaces here (skip), others = which check failed.
+int disk_full_child(const std::string& dir) {
+  const uid_t uid = ::getuid();
+  const gid_t gid = ::getgid();
+  if (::unshare(CLONE_NEWUSER | CLONE_NEWNS) != 0) return 77;
+  const auto write_file = [](const char* file, const std::string& text) {
+    const int fd = ::open(file, O_WRONLY | O_CLOEXEC);
+    if (fd < 0) return false;
+    const bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+    ::close(fd);
+    return ok;
+  };
+  write_file("/proc/self/setgroups", "deny");
+  if (!write_file("/proc/self/uid_map", "0 " + std::to_string(uid) + " 1") ||
+      !write_file("/proc/self/gid_map", "0 " + std::to_string(gid) + " 1")) {
+    return 77;
+  }
+  ::mount("none", "/", nullptr, MS_REC | MS_PRIVATE, nullptr);
+  if (::mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=64k") != 0) return 77;
+  PosixFileSystem fs;
+  if (!fs.write_atomic(join(dir, "small"), "fits", false)) return 2;
+  for (const bool no_replace : {false, true}) {
+    try {
+      (void)fs.write_atomic(join(dir, "big"), std::string(256 * 1024, 'x'), no_replace);
+      return 3;  // should not fit
+    } catch (const Error& e) {
+      if (e.code() != ErrorCode::Temporary) return 4;
+      if (!contains(e.what(), "disk full") || !contains(e.what(), "big")) return 5;
+    }
+    const std::vector<DirEntry> left = fs.list(dir);
+    if (left.size() != 1 || left[0].name != "small") return 6;  // temp file removed
+  }
+  if (fs.read(join(dir, "small"), 100) != "fits") return 7;
+  return 0;
+}
+
+TEST_F(PosixOnly, DiskFullIsTemporaryAndLeavesNoTempFile) {
+  const std::string dir = path("tiny");
+  fs().make_dirs(dir);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) ::_exit(disk_full_child(dir));
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  if (WEXITSTATUS(status) == 77) {
+    GTEST_SKIP() << "cannot mount a tmpfs in a user namespace here; the memory file system's "
+                    "fault injection covers disk full";
+  }
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "failed check number " << WEXITSTATUS(status);
 }
 
 TEST_F(PosixOnly, FreeBytesMatchesStatvfsAndMissingDirThrows) {

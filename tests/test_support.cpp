@@ -80,10 +80,12 @@ std::map<std::string, std::string> validate_json_schema(
     const std::filesystem::path& schema, const std::vector<std::filesystem::path>& files) {
   const auto out = std::filesystem::temp_directory_path() /
                    ("bluenoise-schema-" + std::to_string(::getpid()) + ".txt");
-  std::string cmd = "python3 " + quoted(source_dir() / "tests" / "validate_json_schema.py") + " " +
-                    quoted(schema);
-  for (const auto& file : files) cmd += " " + quoted(file);
-  cmd += " >" + quoted(out);
+  // Appended piece by piece: GCC 12 -O3 warns (-Wrestrict, a false positive) on " " + string.
+  std::string cmd = "python3 ";
+  cmd += quoted(source_dir() / "tests" / "validate_json_schema.py");
+  cmd.append(1, ' ').append(quoted(schema));
+  for (const auto& file : files) cmd.append(1, ' ').append(quoted(file));
+  cmd.append(" >").append(quoted(out));
   const int status = std::system(cmd.c_str());
   const std::string text = read_file(out);
   std::filesystem::remove(out);

@@ -124,8 +124,8 @@ struct ServiceFlags {
     cmd.add_option("--output-root", output_root, "Job output paths resolve inside this folder");
   }
   [[nodiscard]] service::ServiceConfig resolve() const {
-    service::ServiceConfig c = config.empty() ? service::ServiceConfig{}
-                                              : service::load_config_file(config);
+    service::ServiceConfig c =
+        config.empty() ? service::ServiceConfig{} : service::load_config_file(config);
     if (!input_root.empty()) c.input_root = input_root;
     if (!output_root.empty()) c.output_root = output_root;
     return c;

@@ -27,8 +27,7 @@ std::string text_value(const nlohmann::json& value) {
 EventLog::EventLog(LogFormat format, std::string_view level)
     : EventLog(format, level, stderr_logger()) {}
 
-EventLog::EventLog(LogFormat format, std::string_view level,
-                   std::shared_ptr<spdlog::logger> logger)
+EventLog::EventLog(LogFormat format, std::string_view level, std::shared_ptr<spdlog::logger> logger)
     : format_(format), logger_(std::move(logger)) {
   logger_->set_pattern("%v");  // the line is formatted here, timestamp included
   logger_->set_level(spdlog::level::from_str(std::string(level)));
@@ -59,8 +58,8 @@ void EventLog::event(spdlog::level::level_enum level, std::string_view name,
 LogFormat parse_log_format(std::string_view text) {
   if (text == "json") return LogFormat::Json;
   if (text == "text") return LogFormat::Text;
-  throw Error(ErrorCode::Usage, "log_format must be 'json' or 'text', not '" + std::string(text) +
-                                    "'");
+  throw Error(ErrorCode::Usage,
+              "log_format must be 'json' or 'text', not '" + std::string(text) + "'");
 }
 
 std::string rfc3339(double seconds_since_epoch) {

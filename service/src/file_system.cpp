@@ -462,7 +462,13 @@ bool PosixFileSystem::rename(const std::string& from, const std::string& to, boo
     err = rename_noreplace(from.c_str(), to.c_str());
     if (unsupported(err)) {
       err = ::link(from.c_str(), to.c_str()) == 0 ? 0 : errno;
-      if (err == 0 && ::unlink(from.c_str()) != 0) {
+      if (err == EPERM && kind(from) == EntryKind::Directory) {
+        // Directories cannot be hard-linked: check, then rename (best effort, not atomic; a
+        // non-empty existing directory still makes rename fail with ENOTEMPTY).
+        if (kind(to) != EntryKind::Missing) return false;
+        err = ::rename(from.c_str(), to.c_str()) == 0 ? 0 : errno;
+        if (err == ENOTEMPTY) err = EEXIST;
+      } else if (err == 0 && ::unlink(from.c_str()) != 0) {
         err = errno;
         // ENOENT: someone else moved `from` meanwhile; they won, so undo our link.
         ::unlink(to.c_str());

@@ -70,9 +70,12 @@ JobFailure failure_from_current_exception() {
 
 const char* status_of(Disposition d) {
   switch (d) {
-    case Disposition::Done: return "succeeded";
-    case Disposition::Rejected: return "rejected";
-    default: return "failed";
+    case Disposition::Done:
+      return "succeeded";
+    case Disposition::Rejected:
+      return "rejected";
+    default:
+      return "failed";
   }
 }
 
@@ -125,7 +128,8 @@ std::string resolve_input(FileSystem& fs, const std::string& root, const std::st
     const EntryKind kind = fs.kind(path);
     const bool last = i + 1 == parts.size();
     if (kind == EntryKind::Missing)
-      throw JobError(FailureKind::InputMissing, label + " '" + relative + "' does not exist under the input root");
+      throw JobError(FailureKind::InputMissing,
+                     label + " '" + relative + "' does not exist under the input root");
     if (kind == EntryKind::Symlink)
       throw JobError(FailureKind::BadJob,
                      label + " '" + relative + "' goes through a symbolic link ('" + parts[i] +
@@ -155,8 +159,9 @@ std::string prepare_output(FileSystem& fs, const std::string& root, const std::s
     } else if (kind == EntryKind::Missing) {
       fs.make_dirs(path);
     } else if (kind != EntryKind::Directory) {
-      throw JobError(FailureKind::CannotCreateOutput,
-                     label + ": cannot create '" + relative + "': '" + parts[i] + "' is not a directory");
+      throw JobError(
+          FailureKind::CannotCreateOutput,
+          label + ": cannot create '" + relative + "': '" + parts[i] + "' is not a directory");
     }
   }
   return path;
@@ -164,15 +169,16 @@ std::string prepare_output(FileSystem& fs, const std::string& root, const std::s
 
 nlohmann::json failure_result(const std::string& job_id, const JobFailure& failure, int attempt,
                               const WorkerInfo& worker, const JobTimes& times, double now) {
-  nlohmann::json result = result_skeleton(job_id, disposition(failure.kind), failure, attempt,
-                                          worker, times, now, now);
-  result["timings_ms"] = {{"queue_wait", times.enqueued ? (times.claimed - *times.enqueued) * 1e3 : 0.0},
-                          {"total", 0.0}};
+  nlohmann::json result =
+      result_skeleton(job_id, disposition(failure.kind), failure, attempt, worker, times, now, now);
+  result["timings_ms"] = {
+      {"queue_wait", times.enqueued ? (times.claimed - *times.enqueued) * 1e3 : 0.0},
+      {"total", 0.0}};
   return result;
 }
 
-JobRun run_job(const JobContext& context, const std::string& job_path,
-               const std::string& file_name, int attempt, const JobTimes& times) {
+JobRun run_job(const JobContext& context, const std::string& job_path, const std::string& file_name,
+               int attempt, const JobTimes& times) {
   const double started = wall_now();
   const double cpu_start = thread_cpu_ms();
   Stopwatch clock;
@@ -211,8 +217,9 @@ JobRun run_job(const JobContext& context, const std::string& job_path,
     };
     std::string mesh_bytes;
     try {
-      mesh_bytes = fs.read(resolve_input(fs, config.input_root, job.input_mesh, file_name + ": input.mesh"),
-                           config.max_input_bytes);
+      mesh_bytes =
+          fs.read(resolve_input(fs, config.input_root, job.input_mesh, file_name + ": input.mesh"),
+                  config.max_input_bytes);
     } catch (const Error& e) {
       if (e.code() == ErrorCode::InvalidInput)
         throw JobError(FailureKind::BadMesh, file_name + ": input.mesh: " + e.what());
@@ -227,7 +234,9 @@ JobRun run_job(const JobContext& context, const std::string& job_path,
 
     const std::string ply = samples_ply_bytes(
         sampled.samples, job.ascii ? PlyEncoding::Ascii : PlyEncoding::BinaryLittleEndian);
-    fs.write_atomic(prepare_output(fs, config.output_root, job.samples_out, file_name + ": outputs.samples"), ply, false);
+    fs.write_atomic(
+        prepare_output(fs, config.output_root, job.samples_out, file_name + ": outputs.samples"),
+        ply, false);
     outputs.push_back({{"role", "samples"},
                        {"path", job.samples_out},
                        {"bytes", ply.size()},

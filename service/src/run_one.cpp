@@ -111,14 +111,13 @@ std::string manifest_entry(const std::string& manifest, long index) {
 int run_one(const RunOneOptions& options) {
   const ServiceConfig& config = options.config;
   EventLog log(parse_log_format(config.log_format), config.log_level);
-  const std::string job_path =
-      options.job.empty() ? manifest_entry(options.manifest, array_index(options.index))
-                          : options.job;
+  const std::string job_path = options.job.empty()
+                                   ? manifest_entry(options.manifest, array_index(options.index))
+                                   : options.job;
   const std::string file_name = base_name(job_path);
   const std::string job_id = job_id_from_file_name(file_name).value_or(file_name);
-  const std::string result_path = options.result.empty()
-                                      ? join(config.output_root, job_id + ".result.json")
-                                      : options.result;
+  const std::string result_path =
+      options.result.empty() ? join(config.output_root, job_id + ".result.json") : options.result;
   PosixFileSystem fs;
   if (fs.kind(job_path) == EntryKind::Missing)
     throw Error(ErrorCode::InputMissing, "job file '" + job_path + "' does not exist");
@@ -147,8 +146,8 @@ int run_one(const RunOneOptions& options) {
   std::atomic<bool> cancel{false}, timed_out{false};
   double timeout_s = config.job.default_timeout_s;
   try {
-    timeout_s = parse_job(fs.read(job_path, config.job.json.max_bytes), file_name, config.job)
-                    .timeout_s;
+    timeout_s =
+        parse_job(fs.read(job_path, config.job.json.max_bytes), file_name, config.job).timeout_s;
   } catch (const std::exception&) {
     // run_job below reports what is wrong with the file
   }
@@ -157,14 +156,14 @@ int run_one(const RunOneOptions& options) {
   JobRun run;
   {
     Watchdog watchdog(timeout_s, cancel, timed_out);
-    const JobContext context{.fs = fs,
-                             .config = config,
-                             .worker = worker,
-                             .cancel = CancelFlag{&cancel},
-                             .on_stage = [&](std::string_view stage, double ms) {
-                               log.info("job_stage",
-                                        {{"job", file_name}, {"stage", stage}, {"ms", ms}});
-                             }};
+    const JobContext context{
+        .fs = fs,
+        .config = config,
+        .worker = worker,
+        .cancel = CancelFlag{&cancel},
+        .on_stage = [&](std::string_view stage, double ms) {
+          log.info("job_stage", {{"job", file_name}, {"stage", stage}, {"ms", ms}});
+        }};
     log.info("job_started", {{"job", file_name}, {"path", job_path}});
     run = run_job(context, job_path, file_name, 1, JobTimes{std::nullopt, claimed});
   }
@@ -173,13 +172,13 @@ int run_one(const RunOneOptions& options) {
     return static_cast<int>(ErrorCode::Temporary);
   }
   if (run.cancelled) {
-    const JobFailure failure{FailureKind::Timeout,
-                             file_name + ": stopped after limits.timeout_s = " +
-                                 std::to_string(timeout_s) + " s"};
+    const JobFailure failure{
+        FailureKind::Timeout,
+        file_name + ": stopped after limits.timeout_s = " + std::to_string(timeout_s) + " s"};
     run.disposition = Disposition::Failed;
     run.failure = failure;
-    run.result = failure_result(run.job_id, failure, 1, worker, JobTimes{std::nullopt, claimed},
-                                claimed);
+    run.result =
+        failure_result(run.job_id, failure, 1, worker, JobTimes{std::nullopt, claimed}, claimed);
   }
   if (run.disposition == Disposition::Deferred) {  // transient: no result, the task is retried
     log.warn("job_deferred", {{"job", file_name},

@@ -34,8 +34,8 @@ std::string make_instance_id() {
   return (id.empty() ? "host" : id) + "-" + std::to_string(getpid()) + "-" + suffix;
 }
 
-Scheduler::Scheduler(FileSystem& fs, const Clock& clock, const ServiceConfig& config,
-                     EventLog& log, std::string spool_root)
+Scheduler::Scheduler(FileSystem& fs, const Clock& clock, const ServiceConfig& config, EventLog& log,
+                     std::string spool_root)
     : fs_(fs),
       clock_(clock),
       config_(config),
@@ -50,8 +50,8 @@ void Scheduler::start() {
   fs_.make_dirs(spool_.claimed(instance()));
   lock_ = fs_.try_lock(spool_.lock_file(instance()));
   if (!lock_)
-    throw Error(ErrorCode::Usage, "instance id '" + instance() + "' is already running on " +
-                                      spool_.root());
+    throw Error(ErrorCode::Usage,
+                "instance id '" + instance() + "' is already running on " + spool_.root());
   started_at_ = clock_.now();
   log_.info("instance_started", {{"instance", instance()},
                                  {"spool", spool_.root()},
@@ -59,7 +59,8 @@ void Scheduler::start() {
                                  {"version", worker_.version}});
   // An earlier run under the same id died with these claims.
   for (const DirEntry& e : fs_.list(spool_.claimed(instance())))
-    if (e.kind != EntryKind::Directory && !e.name.starts_with('.')) roll_forward(instance(), e.name);
+    if (e.kind != EntryKind::Directory && !e.name.starts_with('.'))
+      roll_forward(instance(), e.name);
   recover_dead_instances();
   sweep_temp_files();
   double due = kNever;
@@ -128,13 +129,13 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
     JobTimes times{enqueued, clock_.now()};
 
     if (kind != EntryKind::Regular) {
-      settle_without_running(name,
-                             {FailureKind::NotAJob,
-                              "inbox/" + name + " is not a regular file (" +
-                                  (kind == EntryKind::Symlink ? "a symbolic link, not followed"
-                                                              : "a special file") +
-                                  ")"},
-                             1, times);
+      settle_without_running(
+          name,
+          {FailureKind::NotAJob,
+           "inbox/" + name + " is not a regular file (" +
+               (kind == EntryKind::Symlink ? "a symbolic link, not followed" : "a special file") +
+               ")"},
+          1, times);
       continue;
     }
     if (!job_id_from_file_name(name)) {
@@ -156,13 +157,13 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
     if (attempts.crashed >= config_.max_attempts) {
       std::string list;
       for (const std::string& a : attempts.crashed_names) list += (list.empty() ? "" : ", ") + a;
-      settle_without_running(name,
-                             {FailureKind::Poison,
-                              name + ": the worker died during " +
-                                  std::to_string(attempts.crashed) + " attempts (" + list +
-                                  " under work/" + name + "/); max_attempts is " +
-                                  std::to_string(config_.max_attempts)},
-                             attempts.next, times);
+      settle_without_running(
+          name,
+          {FailureKind::Poison, name + ": the worker died during " +
+                                    std::to_string(attempts.crashed) + " attempts (" + list +
+                                    " under work/" + name + "/); max_attempts is " +
+                                    std::to_string(config_.max_attempts)},
+          attempts.next, times);
       std::scoped_lock lock(mutex_);
       ++counters_.poisoned;
       continue;
@@ -231,6 +232,8 @@ void Scheduler::complete(const Claim& claim, const JobRun& run) {
     // if it can be, or left claimed for recovery.
     log_.error("commit_failed", {{"job", claim.name}, {"message", e.what()}});
     try {
+      spool_.mark_deferred(claim.name, claim.attempt,
+                           nlohmann::json{{"commit_error", e.what()}}.dump());
       spool_.defer(instance(), claim.name, clock_.now() + config_.backoff_initial_s);
     } catch (const Error& again) {
       log_.error("defer_failed", {{"job", claim.name}, {"message", again.what()}});
@@ -252,7 +255,8 @@ void Scheduler::commit_terminal(const std::string& name, const JobRun& run) {
                            {"status", run.result.value("status", "")},
                            {"attempt", run.result.value("attempt", 0)},
                            {"samples", run.samples}};
-  if (run.result.contains("timings_ms")) fields["ms"] = run.result["timings_ms"].value("total", 0.0);
+  if (run.result.contains("timings_ms"))
+    fields["ms"] = run.result["timings_ms"].value("total", 0.0);
   if (run.failure) {
     fields["code"] = failure_code(run.failure->kind);
     fields["message"] = run.failure->message;
@@ -262,9 +266,15 @@ void Scheduler::commit_terminal(const std::string& name, const JobRun& run) {
   }
   std::scoped_lock lock(mutex_);
   switch (run.disposition) {
-    case Disposition::Done: ++counters_.succeeded; break;
-    case Disposition::Rejected: ++counters_.rejected; break;
-    default: ++counters_.failed; break;
+    case Disposition::Done:
+      ++counters_.succeeded;
+      break;
+    case Disposition::Rejected:
+      ++counters_.rejected;
+      break;
+    default:
+      ++counters_.failed;
+      break;
   }
 }
 
@@ -303,8 +313,9 @@ void Scheduler::release(const Claim& claim) {
 JobRun Scheduler::timed_out(const Claim& claim, double timeout_s) const {
   JobRun run;
   run.disposition = Disposition::Failed;
-  run.failure = JobFailure{FailureKind::Timeout, claim.name + ": stopped after limits.timeout_s = " +
-                                                     std::to_string(timeout_s) + " s"};
+  run.failure = JobFailure{
+      FailureKind::Timeout,
+      claim.name + ": stopped after limits.timeout_s = " + std::to_string(timeout_s) + " s"};
   run.job_id = job_id_from_file_name(claim.name).value_or(claim.name);
   run.result =
       failure_result(run.job_id, *run.failure, claim.attempt, worker_, claim.times, clock_.now());
@@ -368,7 +379,8 @@ double Scheduler::next_timer() const {
 void Scheduler::record_stage(std::string_view stage, double ms) {
   std::scoped_lock lock(mutex_);
   auto it = stage_totals_.find(stage);
-  if (it == stage_totals_.end()) it = stage_totals_.emplace(std::string(stage), std::pair{0.0, std::size_t{0}}).first;
+  if (it == stage_totals_.end())
+    it = stage_totals_.emplace(std::string(stage), std::pair{0.0, std::size_t{0}}).first;
   it->second.first += ms;
   ++it->second.second;
 }
@@ -392,37 +404,35 @@ void Scheduler::write_status(std::string_view state) {
   try {
     const std::uint64_t free_output = fs_.free_bytes(config_.output_root);
     const std::uint64_t free_spool = fs_.free_bytes(spool_.root());
-    const bool disk_low =
-        std::min(free_output, free_spool) < config_.min_free_bytes;
+    const bool disk_low = std::min(free_output, free_spool) < config_.min_free_bytes;
     const nlohmann::json counts = spool_.counts();
     const SchedulerCounters c = counters();
-    const nlohmann::json status = {
-        {"schema_version", 1},
-        {"instance", instance()},
-        {"host", worker_.host},
-        {"pid", worker_.pid},
-        {"version", worker_.version},
-        {"state", state},
-        {"started_at", rfc3339(started_at_)},
-        {"updated_at", rfc3339(now)},
-        {"updated_at_s", now},
-        {"heartbeat_interval_s", config_.heartbeat_interval_s},
-        {"spool", counts},
-        {"in_flight", in_flight_json()},
-        {"processed",
-         {{"succeeded", c.succeeded},
-          {"failed", c.failed},
-          {"rejected", c.rejected},
-          {"deferred", c.deferred},
-          {"released", c.released},
-          {"recovered", c.recovered},
-          {"poisoned", c.poisoned},
-          {"duplicates", c.duplicates}}},
-        {"conditions",
-         {{"disk_low", disk_low},
-          {"free_bytes_output", free_output},
-          {"free_bytes_spool", free_spool},
-          {"min_free_bytes", config_.min_free_bytes}}}};
+    const nlohmann::json status = {{"schema_version", 1},
+                                   {"instance", instance()},
+                                   {"host", worker_.host},
+                                   {"pid", worker_.pid},
+                                   {"version", worker_.version},
+                                   {"state", state},
+                                   {"started_at", rfc3339(started_at_)},
+                                   {"updated_at", rfc3339(now)},
+                                   {"updated_at_s", now},
+                                   {"heartbeat_interval_s", config_.heartbeat_interval_s},
+                                   {"spool", counts},
+                                   {"in_flight", in_flight_json()},
+                                   {"processed",
+                                    {{"succeeded", c.succeeded},
+                                     {"failed", c.failed},
+                                     {"rejected", c.rejected},
+                                     {"deferred", c.deferred},
+                                     {"released", c.released},
+                                     {"recovered", c.recovered},
+                                     {"poisoned", c.poisoned},
+                                     {"duplicates", c.duplicates}}},
+                                   {"conditions",
+                                    {{"disk_low", disk_low},
+                                     {"free_bytes_output", free_output},
+                                     {"free_bytes_spool", free_spool},
+                                     {"min_free_bytes", config_.min_free_bytes}}}};
     fs_.write_atomic(spool_.status_file(), status.dump(2) + "\n", false);
     if (!config_.metrics_file.empty())
       fs_.write_atomic(config_.metrics_file, metrics_text(counts, disk_low), false);
@@ -442,8 +452,8 @@ std::string Scheduler::metrics_text(const nlohmann::json& counts, bool disk_low)
                                   {"deferred", c.deferred},
                                   {"released", c.released},
                                   {"poisoned", c.poisoned}})
-    text += "bluenoise_jobs_total{outcome=\"" + std::string(status) + "\"} " + std::to_string(n) +
-            "\n";
+    text +=
+        "bluenoise_jobs_total{outcome=\"" + std::string(status) + "\"} " + std::to_string(n) + "\n";
   text +=
       "# HELP bluenoise_spool_jobs Job files per spool folder.\n"
       "# TYPE bluenoise_spool_jobs gauge\n";

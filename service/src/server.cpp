@@ -124,15 +124,16 @@ int serve(const ServeOptions& options) {
   Fd inotify_fd;
   if (!options.poll) {
     inotify_fd = Fd(inotify_init1(IN_NONBLOCK | IN_CLOEXEC));
-    if (inotify_fd.get() < 0 || inotify_add_watch(inotify_fd.get(), scheduler.spool().inbox().c_str(),
-                                                  IN_MOVED_TO | IN_CLOSE_WRITE) < 0) {
+    if (inotify_fd.get() < 0 ||
+        inotify_add_watch(inotify_fd.get(), scheduler.spool().inbox().c_str(),
+                          IN_MOVED_TO | IN_CLOSE_WRITE) < 0) {
       log.warn("inotify_unavailable", {{"message", "falling back to polling"}});
       inotify_fd = Fd();
     }
   }
   // Without inotify, discovery is the rescan timer, at least once a second.
-  const double wake_interval = inotify_fd.get() < 0 ? std::min(config.rescan_interval_s, 1.0)
-                                                    : config.rescan_interval_s;
+  const double wake_interval =
+      inotify_fd.get() < 0 ? std::min(config.rescan_interval_s, 1.0) : config.rescan_interval_s;
 
   const std::size_t capacity = effective_concurrency(config);
   // Jobs are submitted from this thread, which does not take part: every arena slot goes to a
@@ -196,8 +197,8 @@ int serve(const ServeOptions& options) {
     if (draining) wake = std::min(wake, drain_deadline);
     if (!draining && scheduler.has_pending() && running.size() < capacity) wake = now;
     const int timeout_ms = static_cast<int>(std::clamp((wake - now) * 1e3, 0.0, 60'000.0));
-    pollfd fds[3] = {{signal_fd.get(), POLLIN, 0}, {done_fd.get(), POLLIN, 0},
-                     {inotify_fd.get(), POLLIN, 0}};
+    pollfd fds[3] = {
+        {signal_fd.get(), POLLIN, 0}, {done_fd.get(), POLLIN, 0}, {inotify_fd.get(), POLLIN, 0}};
     poll(fds, inotify_fd.get() < 0 ? 2 : 3, timeout_ms);
     now = clock.now();
 
@@ -220,7 +221,8 @@ int serve(const ServeOptions& options) {
       for (const std::string& name : finished) running.erase(name);
       finished.clear();
     }
-    if (inotify_fd.get() >= 0 && (fds[2].revents & POLLIN) && !read_inotify(inotify_fd.get(), scheduler)) {
+    if (inotify_fd.get() >= 0 && (fds[2].revents & POLLIN) &&
+        !read_inotify(inotify_fd.get(), scheduler)) {
       log.info("inotify_overflow", {{"action", "rescan"}});
       scheduler.rescan();
     }

@@ -51,10 +51,14 @@ std::string Spool::lock_file(std::string_view instance) const {
 
 std::string Spool::terminal(Disposition d) const {
   switch (d) {
-    case Disposition::Done: return join(root_, "done");
-    case Disposition::Failed: return join(root_, "failed");
-    case Disposition::Rejected: return join(root_, "rejected");
-    case Disposition::Deferred: return deferred();
+    case Disposition::Done:
+      return join(root_, "done");
+    case Disposition::Failed:
+      return join(root_, "failed");
+    case Disposition::Rejected:
+      return join(root_, "rejected");
+    case Disposition::Deferred:
+      return deferred();
   }
   return join(root_, "failed");
 }

@@ -15,18 +15,18 @@ namespace bluenoise::service {
 struct ServiceConfig {
   std::string input_root = ".";
   std::string output_root = ".";
-  std::size_t max_concurrent_jobs = 0;  ///< 0: the number of cores
-  int threads = 0;                      ///< oneTBB threads in all; 0: the number of cores
-  double rescan_interval_s = 5.0;       ///< full inbox rescan even without inotify events
-  double drain_timeout_s = 8.0;         ///< on SIGTERM (below Docker's 10 s grace)
-  int max_attempts = 3;                 ///< worker crashes before a job is poison
+  std::size_t max_concurrent_jobs = 0;         ///< 0: the number of cores
+  int threads = 0;                             ///< oneTBB threads in all; 0: the number of cores
+  double rescan_interval_s = 5.0;              ///< full inbox rescan even without inotify events
+  double drain_timeout_s = 8.0;                ///< on SIGTERM (below Docker's 10 s grace)
+  int max_attempts = 3;                        ///< worker crashes before a job is poison
   std::uint64_t min_free_bytes = 64ull << 20;  ///< below this on the output or spool fs: defer
   std::string log_format = "json";             ///< "json" or "text"
   std::string log_level = "info";              ///< spdlog level name
   // Added beyond SPEC 4 (documented in config/README.md):
-  double heartbeat_interval_s = 2.0;  ///< status.json rewrite period
+  double heartbeat_interval_s = 2.0;     ///< status.json rewrite period
   double stale_check_interval_s = 10.0;  ///< how often dead instances' claims are recovered
-  double backoff_initial_s = 5.0;     ///< deferred job: initial * 2^(deferrals-1), capped
+  double backoff_initial_s = 5.0;        ///< deferred job: initial * 2^(deferrals-1), capped
   double backoff_max_s = 300.0;
   std::uint64_t max_input_bytes = 2ull << 30;  ///< mesh file size limit
   JobLimits job;                               ///< job file limits, N range, timeouts

@@ -15,7 +15,7 @@
 namespace bluenoise::service {
 
 struct JobLimits {
-  JsonLimits json;                             ///< job file size and nesting
+  JsonLimits json;                              ///< job file size and nesting
   std::size_t max_target_samples = 10'000'000;  ///< sampling.target_samples upper bound
   double default_timeout_s = 600.0;             ///< when limits.timeout_s is absent
   double max_timeout_s = 86'400.0;
@@ -26,8 +26,8 @@ struct JobSpec {
   std::string input_mesh;  ///< relative to input_root, already checked by check_relative_path
   std::size_t target_samples = 0;
   std::uint64_t seed = 0;
-  bool exact = false;     ///< sampling.count == "exact"
-  bool features = true;   ///< false: --uniform
+  bool exact = false;    ///< sampling.count == "exact"
+  bool features = true;  ///< false: --uniform
   Geodesic geodesic = Geodesic::Fmm;
   std::optional<int> subdivision_levels;  ///< nullopt: "auto"
   double alpha = 0.0;                     ///< 0: calibrated default

@@ -46,7 +46,7 @@ struct JobRun {
   bool cancelled = false;             ///< the cancel flag stopped it; no result, no outputs
   std::string job_id;                 ///< "" when the file did not say
   std::size_t samples = 0;
-  double run_ms = 0.0;   ///< wall time of the pipeline alone (benchmarks: service overhead)
+  double run_ms = 0.0;    ///< wall time of the pipeline alone (benchmarks: service overhead)
   nlohmann::json result;  ///< the complete result JSON (config/result.schema.json)
 };
 

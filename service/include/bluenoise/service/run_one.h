@@ -13,8 +13,9 @@
 namespace bluenoise::service {
 
 struct RunOneOptions {
-  std::string job;       ///< job file; empty when chosen from the manifest
-  std::string manifest;  ///< text file, one job file per line ('#' comments and blank lines skipped)
+  std::string job;  ///< job file; empty when chosen from the manifest
+  std::string
+      manifest;  ///< text file, one job file per line ('#' comments and blank lines skipped)
   std::optional<long> index;  ///< 0-based line of the manifest; else JOB_COMPLETION_INDEX or
                               ///< SLURM_ARRAY_TASK_ID
   std::string result;         ///< default: <output_root>/<job_id>.result.json

@@ -64,9 +64,9 @@ class Spool {
 
   /// Attempt bookkeeping under work/<name>/.
   struct Attempts {
-    int crashed = 0;    ///< attempt folders without a deferred.json (the worker died)
-    int deferred = 0;   ///< attempts that ended in a transient failure
-    int next = 1;       ///< number of the next attempt
+    int crashed = 0;   ///< attempt folders without a deferred.json (the worker died)
+    int deferred = 0;  ///< attempts that ended in a transient failure
+    int next = 1;      ///< number of the next attempt
     std::vector<std::string> crashed_names;
   };
   [[nodiscard]] Attempts attempts(std::string_view name);
