@@ -447,13 +447,15 @@ TEST_F(PosixOnly, ReadOfDeviceThrows) {
   EXPECT_EQ(error_code_of([&] { (void)fs().read("/dev/zero", 100); }), ErrorCode::InvalidInput);
 }
 
-TEST_F(PosixOnly, MakeDirsRefusesSymlinkWhereDirectoryShouldBe) {
+TEST_F(PosixOnly, MakeDirsFollowsLinksToDirectoriesLikeMkdirP) {
   ASSERT_TRUE(std::filesystem::create_directory(path("real")));
   ASSERT_EQ(::symlink(path("real").c_str(), path("inbox").c_str()), 0);
-  std::string message;
-  EXPECT_EQ(error_code_of([&] { fs().make_dirs(path("inbox/sub")); }, &message), ErrorCode::Io);
-  EXPECT_TRUE(contains(message, "symbolic link")) << message;
-  EXPECT_FALSE(std::filesystem::exists(path("real/sub")));
+  fs().make_dirs(path("inbox/sub"));
+  EXPECT_TRUE(std::filesystem::is_directory(path("real/sub")));
+  // A link to a regular file is not a directory.
+  fs().write_atomic(path("file"), "x", false);
+  ASSERT_EQ(::symlink(path("file").c_str(), path("to-file").c_str()), 0);
+  EXPECT_EQ(error_code_of([&] { fs().make_dirs(path("to-file/sub")); }), ErrorCode::Io);
 }
 
 TEST_F(PosixOnly, RemoveTreeUnlinksSymlinksWithoutFollowing) {

@@ -305,13 +305,12 @@ void PosixFileSystem::make_dirs(const std::string& dir) {
     const std::string parent = prefix.empty() ? "." : prefix;
     prefix = join(prefix, component);
     for (int attempt = 0;; ++attempt) {
+      // stat, not lstat: like mkdir -p, an existing link to a directory is fine (a spool or
+      // root below a symlinked ancestor). Job paths are confined separately, component by
+      // component, in job_runner.cpp.
       struct stat st {};
-      if (::lstat(prefix.c_str(), &st) == 0) {
+      if (::stat(prefix.c_str(), &st) == 0) {
         if (S_ISDIR(st.st_mode)) break;
-        if (S_ISLNK(st.st_mode)) {
-          throw Error(ErrorCode::Io, "cannot create directory " + quoted(dir) + ": " +
-                                         quoted(prefix) + " is a symbolic link");
-        }
         throw Error(ErrorCode::Io, "cannot create directory " + quoted(dir) + ": " +
                                        quoted(prefix) + " exists and is not a directory");
       }
