@@ -9,8 +9,10 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 bash scripts/install-deps.sh
-BUILD_DIR="$root/build" bash scripts/build.sh -DBLUENOISE_BUILD_TESTS=OFF -DBLUENOISE_BUILD_BENCH=OFF
-bin="$root/build/service/bluenoise"
+# Its own build folder: the test build in build/ keeps its tests and benchmarks.
+BUILD_DIR="$root/build-demo" bash scripts/build.sh -DBLUENOISE_BUILD_TESTS=OFF \
+  -DBLUENOISE_BUILD_BENCH=OFF
+bin="$root/build-demo/service/bluenoise"
 
 demo="$root/out/demo"
 rm -rf "$demo"

@@ -408,6 +408,24 @@ TEST_F(SchedulerTest, InotifyHintsAndRescansFindNewJobsOnce) {
   EXPECT_EQ(states_of("timer.json"), std::vector<std::string>{"done"});
 }
 
+TEST_F(SchedulerTest, MetricsTextfileHasCountersAndNoJobIds) {
+  config.metrics_file = "metrics/bluenoise.prom";
+  fs.make_dirs("metrics");
+  submit("secret-part-7.json", job_json("secret-part-7"));
+  submit("broken.json", "{");
+  auto s = make_scheduler("one");
+  s->start();
+  s->process_available();
+  s->write_status("running");
+  const std::string text = fs.contents("metrics/bluenoise.prom");
+  EXPECT_NE(text.find("bluenoise_jobs_total{outcome=\"succeeded\"} 1\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("bluenoise_jobs_total{outcome=\"rejected\"} 1\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("bluenoise_spool_jobs{folder=\"done\"} 1\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("bluenoise_stage_seconds_count{stage=\"sample\"} 1\n"), std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("secret-part-7"), std::string::npos);
+}
+
 TEST_F(SchedulerTest, InstanceIdInUseIsRefused) {
   auto a = make_scheduler("same");
   a->start();
