@@ -11,3 +11,10 @@ target_link_libraries(bluenoise-subdivision-curve PRIVATE bluenoise::core blueno
 # bluenoise-refine IN OUT K: K uniform 1-to-4 midpoint splits, to make large inputs.
 add_executable(bluenoise-refine refine_main.cpp)
 target_link_libraries(bluenoise-refine PRIVATE bluenoise::core bluenoise_flags)
+
+# bluenoise-direct JOBS_DIR --input-root IN --output-root OUT: the service's jobs through the
+# library directly (sample_file + samples_ply_bytes + write), timed per job; see
+# run_service_overhead.sh.
+add_executable(bluenoise-direct direct_main.cpp)
+target_link_libraries(bluenoise-direct PRIVATE bluenoise::core TBB::tbb nlohmann_json::nlohmann_json
+                      bluenoise_flags)

@@ -2,7 +2,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(bluenoise_test_support STATIC test_support.cpp)
+add_library(bluenoise_test_support STATIC test_support.cpp service_harness.cpp)
 target_include_directories(bluenoise_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(bluenoise_test_support PRIVATE BLUENOISE_MESH_DIR="${BLUENOISE_MESH_DIR}"
                            BLUENOISE_BIN_DEFAULT="$<TARGET_FILE:bluenoise>"
@@ -45,6 +45,6 @@ foreach(name IN LISTS BLUENOISE_TESTS)
     target_link_libraries(${name} PRIVATE bluenoise::core bluenoise::service bluenoise_test_support
                           bluenoise_memory_fs GTest::gtest_main bluenoise_flags)
     add_dependencies(${name} bluenoise)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()

@@ -418,7 +418,8 @@ TEST_F(SchedulerTest, MetricsTextfileHasCountersAndNoJobIds) {
   s->process_available();
   s->write_status("running");
   const std::string text = fs.contents("metrics/bluenoise.prom");
-  EXPECT_NE(text.find("bluenoise_jobs_total{outcome=\"succeeded\"} 1\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("bluenoise_jobs_total{outcome=\"succeeded\"} 1\n"), std::string::npos)
+      << text;
   EXPECT_NE(text.find("bluenoise_jobs_total{outcome=\"rejected\"} 1\n"), std::string::npos) << text;
   EXPECT_NE(text.find("bluenoise_spool_jobs{folder=\"done\"} 1\n"), std::string::npos) << text;
   EXPECT_NE(text.find("bluenoise_stage_seconds_count{stage=\"sample\"} 1\n"), std::string::npos)

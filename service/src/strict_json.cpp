@@ -80,10 +80,11 @@ class StrictDomBuilder {
   bool end_array() { return close(); }
 
   bool key(json::string_t& key) {
-    Frame& frame = stack_.back();
+    const Frame& frame = stack_.back();
     if (duplicate_.empty() && frame.value->contains(key)) {
+      const std::string path = path_of_innermost();
       duplicate_ = "duplicate key '" + shown_key(key) + "' " +
-                   (frame.path.empty() ? std::string("at the top level") : "in " + frame.path);
+                   (path.empty() ? std::string("at the top level") : "in " + path);
     }
     pending_key_ = std::move(key);
     return true;
@@ -106,28 +107,43 @@ class StrictDomBuilder {
 
  private:
   struct Frame {
-    json* value;       // the open object or array (stable: see add())
-    std::string path;  // "sampling", "a[2].b"; "" for the top level
+    json* value;        // the open object or array (stable: see insert())
+    std::string key;    // its key in the enclosing object, or
+    std::size_t index;  // its index in the enclosing array
   };
+
+  /// "sampling", "a[2].b"; "" for the top level. Built only for a message: storing the whole
+  /// path in every frame would cost O(depth^2) on deep input.
+  [[nodiscard]] std::string path_of_innermost() const {
+    std::string path;
+    for (std::size_t i = 1; i < stack_.size(); ++i) {
+      // Appended piece by piece: GCC 12 -O3 warns (-Wrestrict, a false positive) on "[" + s.
+      if (stack_[i - 1].value->is_array()) {
+        path.append(1, '[').append(std::to_string(stack_[i].index)).append(1, ']');
+      } else {
+        if (!path.empty()) path.append(1, '.');
+        path.append(shown_key(stack_[i].key));
+      }
+    }
+    return path;
+  }
 
   /// Stores `value` where the parser is: the root, the next array element, or the pending key.
   /// Pointers to open containers stay valid: only the innermost open container grows, and the
   /// outer ones hold it in a map node or as their last vector element, which does not move
   /// until the inner one is closed.
-  json* insert(json&& value, std::string* child_path) {
+  json* insert(json&& value, Frame* child) {
     if (stack_.empty()) {
       root_ = std::move(value);
       return &root_;
     }
     Frame& frame = stack_.back();
     if (frame.value->is_array()) {
-      if (child_path != nullptr)
-        *child_path = frame.path + "[" + std::to_string(frame.value->size()) + "]";
+      if (child != nullptr) child->index = frame.value->size();
       frame.value->push_back(std::move(value));
       return &frame.value->back();
     }
-    if (child_path != nullptr)
-      *child_path = (frame.path.empty() ? "" : frame.path + ".") + shown_key(pending_key_);
+    if (child != nullptr) child->key = pending_key_;
     json& slot = (*frame.value)[pending_key_];
     slot = std::move(value);
     return &slot;
@@ -139,13 +155,13 @@ class StrictDomBuilder {
   }
 
   bool open(json&& container) {
-    if (static_cast<int>(stack_.size()) >= max_depth_) {
+    if (stack_.size() >= static_cast<std::size_t>(std::max(max_depth_, 0))) {
       too_deep_ = true;
       return false;  // stops the parser at once
     }
-    std::string path;
-    json* slot = insert(std::move(container), &path);
-    stack_.push_back({slot, std::move(path)});
+    Frame frame{nullptr, {}, 0};
+    frame.value = insert(std::move(container), &frame);
+    stack_.push_back(std::move(frame));
     return true;
   }
 
