@@ -12,19 +12,11 @@ set(BLUENOISE_SERVICE_SOURCES
   src/event_log.cpp
   src/spool.cpp
   src/job_runner.cpp
-  src/result_json.cpp
   src/scheduler.cpp
   src/server.cpp
   src/run_one.cpp
 )
-# TEMPORARY while the service is being built: only files that exist.
-set(_existing)
-foreach(src IN LISTS BLUENOISE_SERVICE_SOURCES)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
-    list(APPEND _existing ${src})
-  endif()
-endforeach()
-add_library(bluenoise_service ${_existing})
+add_library(bluenoise_service ${BLUENOISE_SERVICE_SOURCES})
 add_library(bluenoise::service ALIAS bluenoise_service)
 target_include_directories(bluenoise_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(bluenoise_service

@@ -150,9 +150,7 @@ TEST_F(RunOne, ExitCodesFollowSysexitsAndFailuresWriteAResult) {
   EXPECT_EQ(r.exit_code, 64) << "a job and a manifest: " << r.stderr_text;
 }
 
-// BUG (service/src/job_runner.cpp): the results run-one writes for failed jobs do not match
-// config/result.schema.json (timings_ms.parse/run/commit are required; run_job() only adds the
-// stages it reached). See the same test in test_service.cpp.
+// Failed jobs' results carry every stage the schema requires (0 where not reached).
 TEST_F(RunOne, FailureResultsMatchTheResultSchema) {
   json wrong_type = make_job("bad", "cube.ply", 100, 1);
   wrong_type["sampling"]["target_samples"] = "100";
@@ -164,12 +162,7 @@ TEST_F(RunOne, FailureResultsMatchTheResultSchema) {
   for (const auto& [file, verdict] : verdicts) EXPECT_EQ(verdict, "VALID") << file;
 }
 
-// BUG (service/src/job_runner.cpp, run_job: `fs.free_bytes(config.output_root)` before
-// prepare_output): with an output root that does not exist yet, statvfs fails with ENOENT and the
-// job is committed as failed with code "input_missing" (exit 66) although its input exists;
-// run-one then creates the root anyway to write that result, and every retry returns the
-// committed failure. Missing folders below the root are created (prepare_output), so the root
-// should be too (or the error be a non-committed, retryable one).
+// A missing output root is created like the folders below it (not reported as input_missing).
 TEST_F(RunOne, MissingOutputRootIsCreatedLikeTheFoldersBelowIt) {
   const fs::path job = write_job(make_job("fresh-root", "cube.ply", 100, 1));
   const fs::path fresh = dir_ / "not-yet" / "out";

@@ -335,11 +335,8 @@ TEST(Service, BrokenSharedMeshesFailAsBadMeshAndRepairableOnesSucceed) {
   run_bad_job_table(h, table);
 }
 
-// BUG (service/src/job_runner.cpp): results of jobs that did not succeed do not match
-// config/result.schema.json, which requires timings_ms.parse, .run and .commit. run_job() only
-// adds the stages it reached, and failure_result() (used for not_a_job files settled without
-// running, poison and timeouts) writes only queue_wait and total. Either the runner fills the
-// missing timings (0) or the schema stops requiring them; until then this test fails.
+// Results of jobs that did not succeed (including not_a_job files settled without running,
+// poison and timeouts) match config/result.schema.json too.
 TEST(Service, FailureResultsMatchTheResultSchema) {
   ServiceHarness h("service-failure-schema");
   h.generate_mesh("cube", "cube.ply");

@@ -86,6 +86,16 @@ nlohmann::json error_json(const std::optional<JobFailure>& failure) {
           {"retryable", retryable(failure->kind)}};
 }
 
+// Every result carries the stages of the schema; a stage a failed job never reached is 0.
+nlohmann::json base_timings(const JobTimes& times) {
+  return {
+      {"queue_wait", times.enqueued ? std::max(0.0, times.claimed - *times.enqueued) * 1e3 : 0.0},
+      {"parse", 0.0},
+      {"run", 0.0},
+      {"commit", 0.0},
+      {"total", 0.0}};
+}
+
 nlohmann::json result_skeleton(const std::string& job_id, Disposition d,
                                const std::optional<JobFailure>& failure, int attempt,
                                const WorkerInfo& worker, const JobTimes& times, double started,
@@ -102,7 +112,7 @@ nlohmann::json result_skeleton(const std::string& job_id, Disposition d,
             {"version", worker.version}}},
           {"report", nullptr},
           {"outputs", nlohmann::json::array()},
-          {"timings_ms", nlohmann::json::object()},
+          {"timings_ms", base_timings(times)},
           {"resources", {{"cpu_ms", 0.0}, {"max_rss_bytes", peak_rss_bytes()}}},
           {"timestamps",
            {{"enqueued", times.enqueued ? nlohmann::json(rfc3339(*times.enqueued)) : nullptr},
@@ -171,9 +181,6 @@ nlohmann::json failure_result(const std::string& job_id, const JobFailure& failu
                               const WorkerInfo& worker, const JobTimes& times, double now) {
   nlohmann::json result =
       result_skeleton(job_id, disposition(failure.kind), failure, attempt, worker, times, now, now);
-  result["timings_ms"] = {
-      {"queue_wait", times.enqueued ? (times.claimed - *times.enqueued) * 1e3 : 0.0},
-      {"total", 0.0}};
   return result;
 }
 
@@ -184,8 +191,7 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
   Stopwatch clock;
   JobRun run;
   run.job_id = job_id_from_file_name(file_name).value_or(file_name);
-  nlohmann::json timings = {
-      {"queue_wait", times.enqueued ? std::max(0.0, times.claimed - *times.enqueued) * 1e3 : 0.0}};
+  nlohmann::json timings = base_timings(times);
   nlohmann::json report = nullptr;
   nlohmann::json outputs = nlohmann::json::array();
   const ServiceConfig& config = context.config;
@@ -203,6 +209,9 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
     run.job_id = job.job_id;
     timings["parse"] = clock.lap();
 
+    // The output root is created like the folders below it, so a fresh deployment works and
+    // the free-space check below measures the right file system.
+    fs.make_dirs(config.output_root);
     const std::uint64_t free = fs.free_bytes(config.output_root);
     if (free < config.min_free_bytes)
       throw JobError(FailureKind::DiskFull, "the output file system has " + std::to_string(free) +

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 
 #include "bluenoise/errors.h"
@@ -48,6 +49,12 @@ Scheduler::~Scheduler() = default;
 void Scheduler::start() {
   spool_.create_layout();
   fs_.make_dirs(spool_.claimed(instance()));
+  try {
+    fs_.make_dirs(config_.output_root);
+  } catch (const Error& e) {
+    // Not fatal: each job then fails with cannot_create_output and says why.
+    log_.error("output_root_unavailable", {{"path", config_.output_root}, {"message", e.what()}});
+  }
   lock_ = fs_.try_lock(spool_.lock_file(instance()));
   if (!lock_)
     throw Error(ErrorCode::Usage,
@@ -402,9 +409,22 @@ void Scheduler::write_status(std::string_view state) {
   const double now = clock_.now();
   next_heartbeat_ = now + config_.heartbeat_interval_s;
   try {
-    const std::uint64_t free_output = fs_.free_bytes(config_.output_root);
-    const std::uint64_t free_spool = fs_.free_bytes(spool_.root());
-    const bool disk_low = std::min(free_output, free_spool) < config_.min_free_bytes;
+    // A file system that cannot be measured (output root not mounted yet, say) is reported as
+    // null and counts as low, but does not stop the heartbeat.
+    const auto free_of = [&](const std::string& path) -> std::optional<std::uint64_t> {
+      try {
+        return fs_.free_bytes(path);
+      } catch (const Error&) {
+        return std::nullopt;
+      }
+    };
+    const std::optional<std::uint64_t> free_output = free_of(config_.output_root);
+    const std::optional<std::uint64_t> free_spool = free_of(spool_.root());
+    const bool disk_low =
+        !free_output || !free_spool || std::min(*free_output, *free_spool) < config_.min_free_bytes;
+    const auto json_of = [](const std::optional<std::uint64_t>& v) {
+      return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+    };
     const nlohmann::json counts = spool_.counts();
     const SchedulerCounters c = counters();
     const nlohmann::json status = {{"schema_version", 1},
@@ -430,8 +450,8 @@ void Scheduler::write_status(std::string_view state) {
                                      {"duplicates", c.duplicates}}},
                                    {"conditions",
                                     {{"disk_low", disk_low},
-                                     {"free_bytes_output", free_output},
-                                     {"free_bytes_spool", free_spool},
+                                     {"free_bytes_output", json_of(free_output)},
+                                     {"free_bytes_spool", json_of(free_spool)},
                                      {"min_free_bytes", config_.min_free_bytes}}}};
     fs_.write_atomic(spool_.status_file(), status.dump(2) + "\n", false);
     if (!config_.metrics_file.empty())
