@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/service/server.h"
 
+#include <malloc.h>
 #include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/task_arena.h>
 #include <oneapi/tbb/task_group.h>
@@ -17,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -95,6 +97,16 @@ bool read_inotify(int fd, Scheduler& scheduler) {
   return complete;
 }
 
+// Jobs run on TBB worker threads, whose glibc malloc arenas hand freed memory straight back to
+// the kernel: every job then page-faults its meshes in again, which made the sampling stages of
+// a job 30-40 % slower in the service than in one process (bench/results/service.md). Keep
+// freed memory for the next job instead (blocks under 32 MiB from the arenas, no trimming), and
+// return it with malloc_trim() when the service goes idle.
+void keep_freed_memory() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+}
+
 }  // namespace
 
 int serve(const ServeOptions& options) {
@@ -110,6 +122,7 @@ int serve(const ServeOptions& options) {
   const Fd signal_fd(signalfd(-1, &signals, SFD_NONBLOCK | SFD_CLOEXEC));
   const Fd done_fd(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
 
+  keep_freed_memory();
   PosixFileSystem fs;
   SystemClock clock;
   Scheduler scheduler(fs, clock, config, log, options.spool);
@@ -148,6 +161,7 @@ int serve(const ServeOptions& options) {
   std::vector<std::string> finished;
   bool draining = false;
   bool drain_cancelled = false;
+  bool trimmed = true;  // whether the memory of the last jobs went back since the last one ran
   double drain_deadline = 0.0;
 
   log.info("serving", {{"spool", options.spool},
@@ -190,6 +204,9 @@ int serve(const ServeOptions& options) {
       }
     }
     if (draining && running.empty()) break;
+    const bool idle = running.empty() && !scheduler.has_pending();
+    if (idle && !trimmed) malloc_trim(0);
+    trimmed = idle;
 
     // Sleep until a signal, an inotify event, a finished job or the next timer.
     double wake = std::min(scheduler.next_timer(), now + wake_interval);
