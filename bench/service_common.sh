@@ -64,39 +64,56 @@ svc_install_trap() {
   trap 'exit 130' INT TERM
 }
 
-# svc_terminal_count SPOOL: job files in done/ + failed/ + rejected/.
+# svc_now_ns: wall clock in ns without forking (bash 5's EPOCHREALTIME has microseconds).
+svc_now_ns() {
+  local t=$EPOCHREALTIME
+  echo "${t/./}000"
+}
+
+# svc_terminal_count SPOOL: job files in done/ + failed/ + rejected/. Counted with a bash glob,
+# not find | wc: the waits below poll it many times a second, and forking two processes per poll
+# took CPU from the service being measured on this 2-core machine.
 svc_terminal_count() {
-  local n=0 d
-  for d in done failed rejected; do
-    if [[ -d "$1/$d" ]]; then n=$((n + $({ find "$1/$d" -mindepth 1 -maxdepth 1 -name '*.json' || true; } | wc -l))); fi
-  done
-  echo "$n"
+  local -a files
+  local old_nullglob
+  old_nullglob=$(shopt -p nullglob)
+  shopt -s nullglob
+  files=("$1"/done/*.json "$1"/failed/*.json "$1"/rejected/*.json)
+  eval "$old_nullglob"
+  echo "${#files[@]}"
 }
 
 # svc_wait_terminal SPOOL COUNT TIMEOUT_S: polls until COUNT job files are in a terminal folder,
 # the server died, or the timeout passed. Sets SVC_T1_NS (date +%s%N when the count was seen)
-# and SVC_WAIT ("ok", "timeout" or "server_exited").
+# and SVC_WAIT ("ok", "timeout" or "server_exited"). Only bash builtins run in the loop (the
+# count, printf %(...)T, read -t as the sleep), so the wait costs the service no CPU.
 svc_wait_terminal() {
-  local spool="$1" want="$2" timeout_s="$3" deadline now n
-  deadline=$(($(date +%s%N) + timeout_s * 1000000000))
+  local spool="$1" want="$2" timeout_s="$3" deadline n
+  local -a files
+  local sleep_fd
+  deadline=$((SECONDS + timeout_s))
   SVC_WAIT="ok"
+  exec {sleep_fd}<> <(:)  # an fd that never has data: `read -t` on it is a builtin sleep
+  shopt -s nullglob
   while :; do
-    # (the folders appear only once serve has created the layout: find may fail until then)
-    n=$({ find "$spool/done" "$spool/failed" "$spool/rejected" -mindepth 1 -maxdepth 1 -name '*.json' 2>/dev/null || true; } | wc -l)
-    now=$(date +%s%N)
-    if ((n >= want)); then SVC_T1_NS=$now; return 0; fi
+    files=("$spool"/done/*.json "$spool"/failed/*.json "$spool"/rejected/*.json)
+    n=${#files[@]}
+    if ((n >= want)); then SVC_T1_NS=$(svc_now_ns); break; fi
     if [[ -n "$SVC_PID" ]] && ! kill -0 "$SVC_PID" 2>/dev/null; then
-      SVC_WAIT="server_exited"; SVC_T1_NS=$now
+      SVC_WAIT="server_exited"; SVC_T1_NS=$(svc_now_ns)
       bench_say "serve exited early with $n/$want jobs settled"
-      return 0
+      break
     fi
-    if ((now > deadline)); then
-      SVC_WAIT="timeout"; SVC_T1_NS=$now
+    if ((SECONDS > deadline)); then
+      SVC_WAIT="timeout"; SVC_T1_NS=$(svc_now_ns)
       bench_say "timeout after ${timeout_s} s with $n/$want jobs settled"
-      return 0
+      break
     fi
-    sleep "$SVC_POLL_S"
+    read -r -t "$SVC_POLL_S" -u "$sleep_fd" || true
   done
+  shopt -u nullglob
+  exec {sleep_fd}>&-
+  return 0
 }
 
 svc_require_direct() {

@@ -38,6 +38,9 @@ set(BLUENOISE_TESTS
   test_scheduler
   test_service
   test_run_one
+  test_crash_recovery
+  test_reliability
+  test_faults
 )
 foreach(name IN LISTS BLUENOISE_TESTS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
@@ -48,3 +51,8 @@ foreach(name IN LISTS BLUENOISE_TESTS)
     gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
+
+# libFuzzer targets (built with clang by scripts/fuzz.sh) and their corpus replayed as tests.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  add_subdirectory(fuzz)
+endif()
