@@ -3,6 +3,7 @@
 #include <oneapi/tbb/global_control.h>
 
 #include <Eigen/Geometry>
+#include <atomic>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -93,6 +94,17 @@ void expect_classes_match_geometry(const std::string& shape) {
   }
   EXPECT_EQ(mismatches, 0u) << shape;
   EXPECT_EQ(c.counts[0], truth.corner_count()) << shape;
+}
+
+TEST(Classification, RaisedCancelFlagStopsTheParallelLoops) {
+  const Subdivided s = subdivide("cube");
+  const VertexAdjacency adjacency(s.sub);
+  const std::atomic<bool> raised{true};
+  ClassificationOptions options;
+  options.cancel = CancelFlag{&raised};
+  EXPECT_THROW((void)classify_vertices(s.sub, adjacency, options), Cancelled);
+  EXPECT_THROW((void)vote_tensors(s.sub, adjacency, s.sub.positions.size(), 0.05, options.cancel),
+               Cancelled);
 }
 
 TEST(Classification, CubeHasEightCornersTwelveSharpEdgesSmoothFaces) {

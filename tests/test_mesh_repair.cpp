@@ -419,6 +419,17 @@ TEST(MeshRepair, RejectsBrokenPreconditionsInsteadOfCrashing) {
   EXPECT_THROW((void)repair_mesh(n, "nan"), Error);
 }
 
+TEST(MeshRepair, HugeFiniteCoordinatesAreBadInputNamingTheFile) {
+  TriangleMesh m = cube();
+  m.positions[2].x() = 1e300;  // finite, but its squared length is not
+  const std::string message = nothing_left_message(m, "huge.off");
+  EXPECT_NE(message.find("huge.off"), std::string::npos) << message;
+  EXPECT_NE(message.find("vertex 2"), std::string::npos) << message;
+  TriangleMesh ok = cube();
+  for (Vec3& p : ok.positions) p *= 1e140;  // large but safe: accepted
+  EXPECT_NO_THROW((void)repair_mesh(ok, "large.off"));
+}
+
 TEST(MeshRepair, IsDeterministic) {
   TriangleMesh m = cube();
   m.triangles.push_back(m.triangles[4]);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <atomic>
 #include <map>
 #include <utility>
 
@@ -114,6 +115,23 @@ TEST(Subdivision, RefusesToExceedTheVertexLimit) {
   EXPECT_THROW(
       (void)subdivide_midpoint(cube, {.mode = SubdivisionMode::Auto, .max_edge_length = 0.0}),
       Error);
+}
+
+// The service cancels a job on drain or timeout; subdivision of a large M_sub must notice.
+TEST(Subdivision, RaisedCancelFlagStopsBothModes) {
+  const TriangleMesh cube = make_cube();
+  const std::atomic<bool> raised{true};
+  EXPECT_THROW((void)subdivide_midpoint(cube, {.mode = SubdivisionMode::Auto,
+                                               .max_edge_length = 0.01,
+                                               .cancel = CancelFlag{&raised}}),
+               Cancelled);
+  EXPECT_THROW((void)subdivide_midpoint(
+                   cube, {.mode = SubdivisionMode::Uniform, .levels = 7, .cancel = {&raised}}),
+               Cancelled);
+  const std::atomic<bool> lowered{false};
+  EXPECT_NO_THROW((void)subdivide_midpoint(
+      cube,
+      {.mode = SubdivisionMode::Auto, .max_edge_length = 0.05, .cancel = CancelFlag{&lowered}}));
 }
 
 }  // namespace

@@ -188,7 +188,7 @@ double resolve_sigma(const ClassificationOptions& options, double bbox_diagonal)
 
 std::vector<Eigen::Matrix3d> vote_tensors(const TriangleMesh& vote_mesh,
                                           const VertexAdjacency& adjacency, std::size_t count,
-                                          double sigma) {
+                                          double sigma, const CancelFlag& cancel) {
   const FaceData faces = face_data(vote_mesh);
   // A neighbourhood without a bend vertex is planar: its tensor is exactly n n^T.
   // Only vertices within sigma of a bend need the sum.
@@ -196,6 +196,7 @@ std::vector<Eigen::Matrix3d> vote_tensors(const TriangleMesh& vote_mesh,
   Neighbourhood neighbourhood(vote_mesh, adjacency, faces, sigma);
   std::vector<Eigen::Matrix3d> tensors(count, Eigen::Matrix3d::Zero());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 256), [&](const auto& range) {
+    cancel.check();  // thrown out of parallel_for to the caller
     for (std::size_t vi = range.begin(); vi != range.end(); ++vi) {
       const auto v = static_cast<Index>(vi);
       const Vec3& p = vote_mesh.positions[v];
@@ -240,6 +241,7 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   const double ring_corner = options.ring_fraction * options.corner_threshold;
 
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
+    options.cancel.check();
     for (std::size_t v = range.begin(); v != range.end(); ++v) {
       const auto ev = normalised_eigenvalues(tensors[v]);
       result.eigenvalues[v] = ev;
@@ -283,11 +285,14 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
 Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                                  const ClassificationOptions& options) {
   const double sigma = resolve_sigma(options, bounding_box(mesh.positions).diagonal());
-  const SubdividedMesh vote = subdivide_midpoint(
-      mesh, {.mode = SubdivisionMode::Auto, .max_edge_length = kVoteEdgeFraction * sigma});
+  const SubdividedMesh vote =
+      subdivide_midpoint(mesh, {.mode = SubdivisionMode::Auto,
+                                .max_edge_length = kVoteEdgeFraction * sigma,
+                                .cancel = options.cancel});
   const VertexAdjacency vote_adjacency(vote.mesh);
   Classification c = classify_vertices(
-      mesh, adjacency, vote_tensors(vote.mesh, vote_adjacency, mesh.positions.size(), sigma), sigma,
+      mesh, adjacency,
+      vote_tensors(vote.mesh, vote_adjacency, mesh.positions.size(), sigma, options.cancel), sigma,
       options);
   c.vote_vertices = vote.mesh.positions.size();
   return c;

@@ -130,10 +130,18 @@ class Repairer {
           throw Error(ErrorCode::InvalidInput, "'" + name_ + "': triangle " + std::to_string(t) +
                                                    " has vertex index " + std::to_string(v) +
                                                    " out of range [0, " + std::to_string(nv) + ")");
-    for (std::size_t v = 0; v < nv; ++v)
+    // Beyond 1e150 squared lengths and areas overflow to infinity, and every later stage
+    // (bounding box, sigma, radii) would fail with a message that no longer names the file.
+    constexpr double kMaxCoordinate = 1e150;
+    for (std::size_t v = 0; v < nv; ++v) {
       if (!in_.positions[v].allFinite())
         throw Error(ErrorCode::InvalidInput, "'" + name_ + "': vertex " + std::to_string(v) +
                                                  " has a non-finite coordinate");
+      if (in_.positions[v].cwiseAbs().maxCoeff() > kMaxCoordinate)
+        throw Error(ErrorCode::InvalidInput,
+                    "'" + name_ + "': vertex " + std::to_string(v) +
+                        " has a coordinate above 1e150 in magnitude (lengths would overflow)");
+    }
     if (in_.triangles.size() > (kNoCorner - 1) / 3)
       throw Error(ErrorCode::InvalidInput, "'" + name_ + "': too many triangles");
   }

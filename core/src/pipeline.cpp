@@ -49,7 +49,9 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requ
   Stopwatch clock;
   SubdivisionOptions sub_options{.mode = options.subdivision,
                                  .levels = options.subdivision_levels,
-                                 .max_vertices = options.max_subdivided_vertices};
+                                 .max_vertices = options.max_subdivided_vertices,
+                                 .cancel = options.sampling.cancel};
+  options.classification.cancel = options.sampling.cancel;
   if (options.subdivision == SubdivisionMode::Auto) {
     const double r_min =
         minimum_radius(report.area, options.sampling.target_samples, options.sampling.alpha);
@@ -69,7 +71,8 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requ
   if (vote_first) {
     vote = subdivide_midpoint(mesh, {.mode = SubdivisionMode::Auto,
                                      .max_edge_length = h_vote,
-                                     .max_vertices = options.max_subdivided_vertices});
+                                     .max_vertices = options.max_subdivided_vertices,
+                                     .cancel = options.sampling.cancel});
   }
   const SubdividedMesh sub = subdivide_midpoint(vote_first ? vote.mesh : mesh, sub_options);
   report.subdivided_vertices = sub.mesh.positions.size();
@@ -85,7 +88,8 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requ
   } else if (vote_first) {
     const VertexAdjacency vote_adjacency(vote.mesh);
     std::vector<Eigen::Matrix3d> tensors =
-        vote_tensors(vote.mesh, vote_adjacency, vote.mesh.positions.size(), sigma);
+        vote_tensors(vote.mesh, vote_adjacency, vote.mesh.positions.size(), sigma,
+                     options.classification.cancel);
     interpolate_tensors(tensors, sub.parents);
     classification = classify_vertices(sub.mesh, adjacency, tensors, sigma, options.classification);
     classification.vote_vertices = vote.mesh.positions.size();

@@ -133,7 +133,7 @@ class EdgeSplitter {
 /// quarter octaves of length (2^(b/4) h), so "longest first" holds to within a factor 1.19
 /// at O(1) per edge; within a bucket, last in first out.
 void subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t max_vertices,
-                         SubdividedMesh& result) {
+                         const CancelFlag& cancel, SubdividedMesh& result) {
   EdgeSplitter splitter(mesh, max_vertices);
   struct Entry {
     double length;
@@ -150,7 +150,9 @@ void subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t max_ver
     top = std::max(top, b);
   };
   for (std::size_t e = 0; e < splitter.half_edges(); ++e) push(e);
+  std::size_t steps = 0;
   while (!buckets.empty()) {
+    if ((++steps & 4095u) == 0) cancel.check();
     auto& bucket = buckets[top];
     if (bucket.empty()) {
       if (top == 0) break;
@@ -169,6 +171,7 @@ void subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t max_ver
 
 /// One uniform 1-to-4 split: a midpoint on every edge, four triangles per triangle.
 TriangleMesh split_one_to_four(const TriangleMesh& mesh, std::size_t max_vertices,
+                               const CancelFlag& cancel,
                                std::vector<std::array<Index, 2>>& parents) {
   TriangleMesh out;
   out.positions = mesh.positions;
@@ -185,7 +188,9 @@ TriangleMesh split_one_to_four(const TriangleMesh& mesh, std::size_t max_vertice
     return it->second;
   };
   out.triangles.reserve(mesh.triangles.size() * 4);
+  std::size_t done = 0;
   for (const auto& [a, b, c] : mesh.triangles) {
+    if ((++done & 4095u) == 0) cancel.check();
     const Index ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
     out.triangles.push_back({a, ab, ca});
     out.triangles.push_back({ab, b, bc});
@@ -210,12 +215,14 @@ SubdividedMesh subdivide_midpoint(const TriangleMesh& mesh, const SubdivisionOpt
   if (options.mode == SubdivisionMode::Auto) {
     if (!(options.max_edge_length > 0.0) || !std::isfinite(options.max_edge_length))
       throw Error(ErrorCode::Usage, "subdivision: max_edge_length must be a positive length");
-    subdivide_to_length(mesh, options.max_edge_length, options.max_vertices, result);
+    subdivide_to_length(mesh, options.max_edge_length, options.max_vertices, options.cancel,
+                        result);
   } else {
     if (options.levels < 0) throw Error(ErrorCode::Usage, "subdivision levels must be >= 0");
     result.mesh = mesh;
     for (int k = 0; k < options.levels; ++k)
-      result.mesh = split_one_to_four(result.mesh, options.max_vertices, result.parents);
+      result.mesh =
+          split_one_to_four(result.mesh, options.max_vertices, options.cancel, result.parents);
     result.levels = options.levels;
   }
   result.input_vertices = mesh.positions.size();

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "bluenoise/errors.h"
 #include "bluenoise/mesh.h"
 #include "bluenoise/mesh_topology.h"
 
@@ -25,6 +26,7 @@ struct ClassificationOptions {
   /// lambda2 >= ring_fraction * sharp_threshold (corners: lambda3 >= ring_fraction *
   /// corner_threshold). This keeps feature classes one vertex thin, on the input's creases.
   double ring_fraction = 0.25;
+  CancelFlag cancel{};  ///< polled once per block of vertices in the parallel loops
 };
 
 struct Classification {
@@ -50,7 +52,8 @@ inline constexpr double kVoteEdgeFraction = 1.0;
 /// constant per vertex and vanishes in the normalisation.) Parallel (oneTBB).
 [[nodiscard]] std::vector<Eigen::Matrix3d> vote_tensors(const TriangleMesh& vote_mesh,
                                                         const VertexAdjacency& adjacency,
-                                                        std::size_t count, double sigma);
+                                                        std::size_t count, double sigma,
+                                                        const CancelFlag& cancel = {});
 
 /// Extends per-vertex tensors to midpoint-subdivision vertices: vertex first + i gets the mean
 /// of its parents' tensors (linear interpolation along the edges of the coarser mesh).

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "bluenoise/errors.h"
 #include "bluenoise/mesh.h"
 
 namespace bluenoise {
@@ -21,6 +22,7 @@ struct SubdivisionOptions {
   int levels = 1;                         ///< Uniform only, >= 0
   double max_edge_length = 0.0;           ///< Auto only, > 0 (h_sub, mesh units)
   std::size_t max_vertices = 40'000'000;  ///< refuse to build a larger M_sub (Error Usage)
+  CancelFlag cancel{};                    ///< polled every few thousand splits
 };
 
 struct SubdividedMesh {
