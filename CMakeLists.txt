@@ -13,6 +13,10 @@ option(BLUENOISE_WERROR "Treat warnings as errors" OFF)
 set(BLUENOISE_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined or thread")
 option(BLUENOISE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(BLUENOISE_BUILD_BENCH "Build the benchmark programs in bench/" ON)
+# The test-only crash switch (service/include/bluenoise/service/crash_point.h): with the tests
+# only, so shipped builds cannot be made to crash by an environment variable.
+option(BLUENOISE_CRASH_POINTS "Build the BLUENOISE_CRASH_AT crash points into the service"
+       ${BLUENOISE_BUILD_TESTS})
 
 find_package(TBB REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -4,7 +4,10 @@
 # Used by the README quick start, .ci/run and docker/Dockerfile (one package list: no drift).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-mapfile -t pkgs < <(grep -v '^#' "$here/build-packages.txt" | sed '/^\s*$/d')
+# install-deps.sh [LIST...]: the package lists to install (default build-packages.txt).
+lists=("$@")
+((${#lists[@]})) || lists=(build-packages.txt)
+mapfile -t pkgs < <(for l in "${lists[@]}"; do grep -v '^#' "$here/$l"; done | sed '/^\s*$/d')
 if dpkg-query -W -f='${Status}\n' "${pkgs[@]}" 2>/dev/null | grep -qv 'install ok installed' \
    || [ "$(dpkg-query -W -f='${Status}\n' "${pkgs[@]}" 2>/dev/null | wc -l)" -ne "${#pkgs[@]}" ]; then
   export DEBIAN_FRONTEND=noninteractive

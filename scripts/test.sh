@@ -2,11 +2,12 @@
 # SPDX-License-Identifier: MIT
 # The whole test suite: install dependencies, check formatting, build with warnings as errors
 # and run ctest; then a second build under AddressSanitizer + UndefinedBehaviorSanitizer and
-# ctest again. Exit status non-zero on any failure.
+# ctest again; the container image's contents; a bounded fuzzing run. Exit status non-zero on
+# any failure.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
-bash scripts/install-deps.sh
+bash scripts/install-deps.sh build-packages.txt test-packages.txt
 
 if [ ! -d ../shared/meshes ] && [ -z "${BLUENOISE_MESHES:-}" ]; then
   echo "NOTE: ../shared/meshes is absent: tests that need the real meshes will be SKIPPED" >&2
@@ -20,9 +21,15 @@ BUILD_DIR="$root/build" bash scripts/build.sh -DBLUENOISE_WERROR=ON -DBLUENOISE_
   -DBLUENOISE_BUILD_BENCH=ON
 ctest --test-dir "$root/build" --output-on-failure -j 2 --timeout 900
 
+echo "== container image contents (no Docker engine: debootstrap + chroot, UID 10001, tini as PID 1)"
+bash scripts/container-test.sh "$root/build/service/bluenoise"
+
 echo "== ASan+UBSan build and tests"
 BUILD_DIR="$root/build-asan" BUILD_TYPE=RelWithDebInfo bash scripts/build.sh \
   -DBLUENOISE_WERROR=ON -DBLUENOISE_SANITIZE=address,undefined -DBLUENOISE_BUILD_TESTS=ON \
   -DBLUENOISE_BUILD_BENCH=OFF
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j 2 --timeout 1800
+
+echo "== fuzzing (libFuzzer + ASan + UBSan, 60 s per target)"
+bash scripts/fuzz.sh 60

@@ -9,6 +9,7 @@ set(BLUENOISE_SERVICE_SOURCES
   src/file_system.cpp
   src/clock.cpp
   src/sha256.cpp
+  src/crash_point.cpp
   src/event_log.cpp
   src/spool.cpp
   src/job_runner.cpp
@@ -22,7 +23,8 @@ target_include_directories(bluenoise_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(bluenoise_service
   PUBLIC bluenoise::core nlohmann_json::nlohmann_json
   PRIVATE TBB::tbb spdlog::spdlog CLI11::CLI11 bluenoise_flags)
-target_compile_definitions(bluenoise_service PRIVATE BLUENOISE_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(bluenoise_service PRIVATE BLUENOISE_VERSION="${PROJECT_VERSION}"
+                           $<$<BOOL:${BLUENOISE_CRASH_POINTS}>:BLUENOISE_CRASH_POINTS>)
 
 add_executable(bluenoise src/main.cpp)
 target_link_libraries(bluenoise PRIVATE bluenoise::service bluenoise_flags)

@@ -144,7 +144,7 @@ PointCloud parse_point_cloud(const std::string& bytes, const std::string& name) 
                        ? 2
                        : detail::ply_scalar_bytes(p.is_list ? p.count_type : p.type);
     if (min_bytes > 0 && e.count > body_bytes / min_bytes)
-      body.fail("element '" + e.name + "' has more entries than the file can hold");
+      body.fail("element " + detail::show(e.name) + " has more entries than the file can hold");
     if (e.name != "vertex") {
       for (std::size_t i = 0; i < e.count; ++i)
         for (const PlyProperty& p : e.properties) {

@@ -35,21 +35,12 @@ namespace {
 
 using detail::is_space_or_eol;
 using detail::LineScanner;
+using detail::show;
 using detail::take_token;
 
 constexpr std::uint64_t kMaxVertices = std::numeric_limits<Index>::max();
 
 std::string errno_text(int e) { return std::generic_category().message(e); }
-
-std::string show(std::string_view s, std::size_t max_len = 40) {
-  std::string out = "'";
-  for (char c : s.substr(0, max_len)) {
-    const auto u = static_cast<unsigned char>(c);
-    out += (u >= 0x20 && u < 0x7f) ? c : '?';
-  }
-  if (s.size() > max_len) out += "...";
-  return out + "'";
-}
 
 [[noreturn]] void fail(const std::string& name, const std::string& where, const std::string& why) {
   throw Error(ErrorCode::InvalidInput,
@@ -504,7 +495,7 @@ class PlyReader {
       case PlyHeaderIssue::BadElement:
         b_.fail(where, "expected 'element <name> <count>'");
       case PlyHeaderIssue::NegativeCount:
-        b_.fail(where, "negative count for element '" + error.token + "'");
+        b_.fail(where, "negative count for element " + show(error.token));
       case PlyHeaderIssue::PropertyBeforeElement:
         b_.fail(where, "property before any element");
       case PlyHeaderIssue::BadListType:
@@ -533,7 +524,7 @@ class PlyReader {
         min_bytes += Source::kBinary ? ply_scalar_bytes(p.is_list ? p.count_type : p.type) : 2;
       if (min_bytes > 0 && (e.count > room || e.count * min_bytes > room))
         b_.fail("header " + at_line(e.line),
-                "element '" + e.name + "' declares " + std::to_string(e.count) +
+                "element " + show(e.name) + " declares " + std::to_string(e.count) +
                     " items, more than the " + std::to_string(source.remaining()) +
                     " bytes of data can hold");
       if (e.name == "vertex" && !have_vertices_) {
@@ -559,7 +550,7 @@ class PlyReader {
 
   [[noreturn]] void truncated(const PlyElement& e, std::uint64_t item) const {
     b_.fail(
-        "element '" + e.name + "' item " + std::to_string(item),
+        "element " + show(e.name) + " item " + std::to_string(item),
         "unexpected end of data (file truncated?); the header declares " + std::to_string(e.count));
   }
 
@@ -569,7 +560,7 @@ class PlyReader {
     std::string_view bad;
     if (!source.read(t, v, bad)) truncated(e, item);
     if (!bad.empty())
-      b_.fail(source.location() + "element '" + e.name + "' item " + std::to_string(item),
+      b_.fail(source.location() + "element " + show(e.name) + " item " + std::to_string(item),
               "expected a number, found " + show(bad.substr(0, 40)));
     return v;
   }
@@ -579,7 +570,7 @@ class PlyReader {
                            std::uint64_t item) {
     const double n = value(source, p.count_type, e, item);
     if (!(n >= 0.0) || n != std::floor(n) || n > 4294967295.0)
-      b_.fail(source.location() + "element '" + e.name + "' item " + std::to_string(item),
+      b_.fail(source.location() + "element " + show(e.name) + " item " + std::to_string(item),
               "invalid list length " + std::to_string(n));
     return static_cast<std::uint64_t>(n);
   }
@@ -625,7 +616,7 @@ class PlyReader {
       const int axis = p.name == "x" ? 0 : p.name == "y" ? 1 : p.name == "z" ? 2 : -1;
       if (axis < 0) continue;
       if (p.is_list)
-        b_.fail("header " + at_line(e.line), "vertex property '" + p.name + "' is a list");
+        b_.fail("header " + at_line(e.line), "vertex property " + show(p.name) + " is a list");
       slot[axis] = static_cast<int>(k);
     }
     if (e.count > 0 && (slot[0] < 0 || slot[1] < 0 || slot[2] < 0))
@@ -657,7 +648,7 @@ class PlyReader {
     for (std::size_t k = 0; k < e.properties.size(); ++k) {
       const PlyProperty& p = e.properties[k];
       if (p.name == "vertex_indices" || p.name == "vertex_index") {
-        if (!p.is_list) b_.fail("header " + at_line(e.line), "'" + p.name + "' is not a list");
+        if (!p.is_list) b_.fail("header " + at_line(e.line), show(p.name) + " is not a list");
         slot = static_cast<int>(k);
         break;
       }

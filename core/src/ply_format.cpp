@@ -12,6 +12,16 @@
 
 namespace bluenoise::detail {
 
+std::string show(std::string_view s, std::size_t max_len) {
+  std::string out = "'";
+  for (char c : s.substr(0, max_len)) {
+    const auto u = static_cast<unsigned char>(c);
+    out += (u >= 0x20 && u < 0x7f) ? c : '?';
+  }
+  if (s.size() > max_len) out += "...";
+  return out + "'";
+}
+
 bool is_space_or_eol(char c) {
   return c == ' ' || c == '\t' || c == '\v' || c == '\f' || c == '\n' || c == '\r';
 }

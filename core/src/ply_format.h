@@ -12,6 +12,10 @@
 
 namespace bluenoise::detail {
 
+/// A token of an input file quoted for an error message: printable ASCII kept, other bytes as
+/// '?', cut after max_len characters (messages end up in JSON, which must be valid UTF-8).
+[[nodiscard]] std::string show(std::string_view s, std::size_t max_len = 40);
+
 /// Space, tab, vertical tab, form feed, LF or CR (independent of the C locale).
 [[nodiscard]] bool is_space_or_eol(char c);
 

@@ -25,6 +25,7 @@
 #include <utility>
 
 #include "bluenoise/errors.h"
+#include "bluenoise/service/crash_point.h"
 
 #ifndef RENAME_NOREPLACE
 #define RENAME_NOREPLACE (1 << 0)
@@ -402,8 +403,12 @@ bool PosixFileSystem::write_atomic(const std::string& path, std::string_view byt
 
   // 2. Write everything, 3. fsync (never retried), 4. close (errors count).
   std::size_t done = 0;
+  // Test builds write in two halves so that a crash point can stop in between.
+  const std::size_t half = kCrashPointsBuilt ? bytes.size() / 2 : 0;
   while (done < bytes.size()) {
-    const ssize_t n = ::write(fd.get(), bytes.data() + done, bytes.size() - done);
+    if (done >= half) crash_point_in_write(WritePhase::HalfWritten);
+    const std::size_t chunk = done < half ? half - done : bytes.size() - done;
+    const ssize_t n = ::write(fd.get(), bytes.data() + done, chunk);
     if (n < 0) {
       if (errno == EINTR) continue;
       fail(errno, "write", path);
@@ -415,6 +420,7 @@ bool PosixFileSystem::write_atomic(const std::string& path, std::string_view byt
   if (const int err = fd.close_checked(); err != 0) fail(err, "close", path);
 
   // 5. Publish.
+  crash_point_in_write(WritePhase::BeforeRename);
   if (!no_replace) {
     if (::rename(temp.c_str(), path.c_str()) != 0) {
       const int err = errno;

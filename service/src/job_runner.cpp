@@ -10,6 +10,7 @@
 
 #include "bluenoise/mesh_io.h"
 #include "bluenoise/pipeline.h"
+#include "bluenoise/service/crash_point.h"
 #include "bluenoise/service/event_log.h"
 #include "bluenoise/service/job.h"
 #include "bluenoise/service/report_json.h"
@@ -86,6 +87,16 @@ nlohmann::json error_json(const std::optional<JobFailure>& failure) {
           {"retryable", retryable(failure->kind)}};
 }
 
+void check_free_space(FileSystem& fs, const std::string& dir, const std::string& what,
+                      std::uint64_t min_free_bytes) {
+  const std::uint64_t free = fs.free_bytes(dir);
+  if (free < min_free_bytes)
+    throw JobError(FailureKind::DiskFull, "the " + what + " file system has " +
+                                              std::to_string(free) +
+                                              " bytes free, below min_free_bytes (" +
+                                              std::to_string(min_free_bytes) + ")");
+}
+
 // Every result carries the stages of the schema; a stage a failed job never reached is 0.
 nlohmann::json base_timings(const JobTimes& times) {
   return {
@@ -122,6 +133,10 @@ nlohmann::json result_skeleton(const std::string& job_id, Disposition d,
 }
 
 }  // namespace
+
+std::string json_text(const nlohmann::json& value) {
+  return value.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
 
 WorkerInfo this_worker(std::string instance) {
   char host[256] = {};
@@ -212,11 +227,9 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
     // The output root is created like the folders below it, so a fresh deployment works and
     // the free-space check below measures the right file system.
     fs.make_dirs(config.output_root);
-    const std::uint64_t free = fs.free_bytes(config.output_root);
-    if (free < config.min_free_bytes)
-      throw JobError(FailureKind::DiskFull, "the output file system has " + std::to_string(free) +
-                                                " bytes free, below min_free_bytes (" +
-                                                std::to_string(config.min_free_bytes) + ")");
+    check_free_space(fs, config.output_root, "output", config.min_free_bytes);
+    if (!context.spool_root.empty())
+      check_free_space(fs, context.spool_root, "spool", config.min_free_bytes);
 
     PipelineOptions options = pipeline_options(job);
     options.sampling.cancel = context.cancel;
@@ -237,15 +250,20 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
     Stopwatch load_clock;
     const LoadedMesh loaded = read_mesh_from_memory(mesh_bytes, job.input_mesh);
     mesh_bytes = std::string();
+    crash_point("run_job", file_name);
     PipelineResult sampled = sample_loaded(loaded, job.input_mesh, load_clock.lap(), options);
     run.run_ms = clock.lap();
     timings["run"] = run.run_ms;
 
     const std::string ply = samples_ply_bytes(
         sampled.samples, job.ascii ? PlyEncoding::Ascii : PlyEncoding::BinaryLittleEndian);
-    fs.write_atomic(
-        prepare_output(fs, config.output_root, job.samples_out, file_name + ": outputs.samples"),
-        ply, false);
+    {
+      const CrashPointsInWrite crash_in_write("mid_output", "", file_name);
+      fs.write_atomic(
+          prepare_output(fs, config.output_root, job.samples_out, file_name + ": outputs.samples"),
+          ply, false);
+    }
+    crash_point("after_output_rename", file_name);
     outputs.push_back({{"role", "samples"},
                        {"path", job.samples_out},
                        {"bytes", ply.size()},

@@ -161,6 +161,7 @@ int run_one(const RunOneOptions& options) {
         .config = config,
         .worker = worker,
         .cancel = CancelFlag{&cancel},
+        .spool_root = {},  // no spool: only the output root's free space counts
         .on_stage = [&](std::string_view stage, double ms) {
           log.info("job_stage", {{"job", file_name}, {"stage", stage}, {"ms", ms}});
         }};
@@ -187,7 +188,7 @@ int run_one(const RunOneOptions& options) {
     return exit_code(run.failure->kind);
   }
   fs.make_dirs(parent_dir(result_path));
-  if (!fs.write_atomic(result_path, run.result.dump(2) + "\n", true))
+  if (!fs.write_atomic(result_path, json_text(run.result), true))
     log.warn("result_exists", {{"job", file_name}, {"result", result_path}});
   if (run.failure) {
     log.error("job_failed", {{"job", file_name},

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "bluenoise/errors.h"
+#include "bluenoise/service/crash_point.h"
 #include "bluenoise/service/job.h"
 
 namespace bluenoise::service {
@@ -19,6 +20,37 @@ constexpr double kNever = std::numeric_limits<double>::infinity();
 
 bool is_temp_file(std::string_view name) {
   return name.starts_with('.') && name.find(".tmp-") != std::string_view::npos;
+}
+
+/// A worker that died while writing a job's output left the temp file of write_atomic next to
+/// it (the sweep at start covers only the spool). The job's next claim removes it: the job is
+/// claimed here, so nobody else writes there. Best effort: a job that does not parse has no
+/// outputs, and its run reports the real problem. Directories are checked with lstat on the
+/// way down, so a symlink never leads the removal out of the output root.
+void remove_stale_output_temps(FileSystem& fs, const ServiceConfig& config,
+                               const std::string& job_path, const std::string& name) {
+  try {
+    const JobSpec job = parse_job(fs.read(job_path, config.job.json.max_bytes), name, config.job);
+    for (const std::string& relative : {job.samples_out, job.mesh_out}) {
+      if (relative.empty()) continue;
+      std::string dir = config.output_root;
+      std::string_view rest = relative;
+      bool safe = fs.kind(dir) == EntryKind::Directory;
+      while (safe && rest.find('/') != std::string_view::npos) {
+        const std::size_t slash = rest.find('/');
+        dir = join(dir, rest.substr(0, slash));
+        rest.remove_prefix(slash + 1);
+        safe = fs.kind(dir) == EntryKind::Directory;
+      }
+      if (!safe) continue;
+      std::string prefix = ".";  // built in steps: GCC 12 warns (-Wrestrict) on "." + string
+      prefix.append(rest).append(".tmp-");
+      for (const DirEntry& e : fs.list(dir))
+        if (e.kind == EntryKind::Regular && e.name.starts_with(prefix))
+          fs.remove(join(dir, e.name));
+    }
+  } catch (const std::exception&) {
+  }
 }
 
 }  // namespace
@@ -108,6 +140,10 @@ void Scheduler::notice(const std::string& name) {
 }
 
 bool Scheduler::has_pending() const {
+  {
+    std::scoped_lock lock(mutex_);
+    if (clock_.now() < claims_paused_until_) return false;
+  }
   std::scoped_lock lock(pending_mutex_);
   return !pending_.empty();
 }
@@ -123,76 +159,123 @@ std::optional<std::string> Scheduler::next_pending() {
 
 std::vector<Claim> Scheduler::claim(std::size_t capacity) {
   std::vector<Claim> claims;
+  if (!has_pending()) return claims;  // nothing waiting, or paused after a spool failure
   while (claims.size() < capacity) {
     const std::optional<std::string> next = next_pending();
     if (!next) break;
     const std::string& name = *next;
-    const std::string inbox_path = join(spool_.inbox(), name);
-    const EntryKind kind = fs_.kind(inbox_path);
-    if (kind == EntryKind::Missing || kind == EntryKind::Directory) continue;
-    std::optional<double> enqueued;
-    if (kind == EntryKind::Regular) enqueued = fs_.mtime(inbox_path);
-    if (!spool_.claim(instance(), name)) continue;  // another instance was faster
-    JobTimes times{enqueued, clock_.now()};
+    int attempt_begun = 0;
+    try {
+      const std::string inbox_path = join(spool_.inbox(), name);
+      const EntryKind kind = fs_.kind(inbox_path);
+      if (kind == EntryKind::Missing || kind == EntryKind::Directory) continue;
+      std::optional<double> enqueued;
+      if (kind == EntryKind::Regular) enqueued = fs_.mtime(inbox_path);
+      if (!spool_.claim(instance(), name)) continue;  // another instance was faster
+      crash_point("after_claim", name);
+      JobTimes times{enqueued, clock_.now()};
 
-    if (kind != EntryKind::Regular) {
-      settle_without_running(
-          name,
-          {FailureKind::NotAJob,
-           "inbox/" + name + " is not a regular file (" +
-               (kind == EntryKind::Symlink ? "a symbolic link, not followed" : "a special file") +
-               ")"},
-          1, times);
-      continue;
+      if (kind != EntryKind::Regular) {
+        settle_without_running(
+            name,
+            {FailureKind::NotAJob,
+             "inbox/" + name + " is not a regular file (" +
+                 (kind == EntryKind::Symlink ? "a symbolic link, not followed" : "a special file") +
+                 ")"},
+            1, times);
+        continue;
+      }
+      if (!job_id_from_file_name(name)) {
+        settle_without_running(
+            name,
+            {FailureKind::NotAJob, "inbox/" + name +
+                                       ": not a job file name (want <job_id>.json with job_id "
+                                       "made of [A-Za-z0-9._-], at most 128 characters)"},
+            1, times);
+        continue;
+      }
+      if (spool_.committed_status(name)) {  // committed before: roll forward, never run twice
+        roll_forward(instance(), name);
+        std::scoped_lock lock(mutex_);
+        ++counters_.duplicates;
+        continue;
+      }
+      const Spool::Attempts attempts = spool_.attempts(name);
+      if (attempts.crashed > 0)
+        remove_stale_output_temps(fs_, config_, join(spool_.claimed(instance()), name), name);
+      if (attempts.crashed >= config_.max_attempts) {
+        std::string list;
+        for (const std::string& a : attempts.crashed_names) list += (list.empty() ? "" : ", ") + a;
+        settle_without_running(
+            name,
+            {FailureKind::Poison, name + ": the worker died during " +
+                                      std::to_string(attempts.crashed) + " attempts (" + list +
+                                      " under work/" + name + "/); max_attempts is " +
+                                      std::to_string(config_.max_attempts)},
+            attempts.next, times);
+        std::scoped_lock lock(mutex_);
+        ++counters_.poisoned;
+        continue;
+      }
+      Claim c{name, attempts.next, times};
+      attempt_begun = c.attempt;
+      spool_.begin_attempt(name, c.attempt,
+                           nlohmann::json{{"instance", instance()},
+                                          {"pid", worker_.pid},
+                                          {"host", worker_.host},
+                                          {"claimed", rfc3339(times.claimed)}}
+                               .dump());
+      crash_point("after_attempt_dir", name);
+      log_.info("job_claimed", {{"job", name},
+                                {"attempt", c.attempt},
+                                {"queue_wait_ms",
+                                 enqueued ? std::max(0.0, times.claimed - *enqueued) * 1e3 : 0.0}});
+      {
+        std::scoped_lock lock(mutex_);
+        in_flight_[name] = c;
+      }
+      claims.push_back(std::move(c));
+    } catch (const Error& e) {
+      // The spool refused a step of the claim (full, or an I/O error): give the job back and
+      // pause claiming, rather than dying with the jobs that run beside it.
+      hand_back(name, attempt_begun, std::string("claim failed: ") + e.what());
+      break;
     }
-    if (!job_id_from_file_name(name)) {
-      settle_without_running(
-          name,
-          {FailureKind::NotAJob, "inbox/" + name +
-                                     ": not a job file name (want <job_id>.json with job_id "
-                                     "made of [A-Za-z0-9._-], at most 128 characters)"},
-          1, times);
-      continue;
-    }
-    if (spool_.committed_status(name)) {  // committed before: roll forward, never run twice
-      roll_forward(instance(), name);
-      std::scoped_lock lock(mutex_);
-      ++counters_.duplicates;
-      continue;
-    }
-    const Spool::Attempts attempts = spool_.attempts(name);
-    if (attempts.crashed >= config_.max_attempts) {
-      std::string list;
-      for (const std::string& a : attempts.crashed_names) list += (list.empty() ? "" : ", ") + a;
-      settle_without_running(
-          name,
-          {FailureKind::Poison, name + ": the worker died during " +
-                                    std::to_string(attempts.crashed) + " attempts (" + list +
-                                    " under work/" + name + "/); max_attempts is " +
-                                    std::to_string(config_.max_attempts)},
-          attempts.next, times);
-      std::scoped_lock lock(mutex_);
-      ++counters_.poisoned;
-      continue;
-    }
-    Claim c{name, attempts.next, times};
-    spool_.begin_attempt(name, c.attempt,
-                         nlohmann::json{{"instance", instance()},
-                                        {"pid", worker_.pid},
-                                        {"host", worker_.host},
-                                        {"claimed", rfc3339(times.claimed)}}
-                             .dump());
-    log_.info("job_claimed",
-              {{"job", name},
-               {"attempt", c.attempt},
-               {"queue_wait_ms", enqueued ? std::max(0.0, times.claimed - *enqueued) * 1e3 : 0.0}});
-    {
-      std::scoped_lock lock(mutex_);
-      in_flight_[name] = c;
-    }
-    claims.push_back(std::move(c));
   }
   return claims;
+}
+
+void Scheduler::hand_back(const std::string& name, int attempt, const std::string& why) {
+  log_.error("job_handed_back", {{"job", name}, {"attempt", attempt}, {"message", why}});
+  {
+    std::scoped_lock lock(mutex_);
+    in_flight_.erase(name);
+    stranded_[name] = attempt;
+    claims_paused_until_ = clock_.now() + config_.backoff_initial_s;
+  }
+  retry_stranded();
+}
+
+void Scheduler::retry_stranded() {
+  std::map<std::string, int> stranded;
+  {
+    std::scoped_lock lock(mutex_);
+    stranded.swap(stranded_);
+  }
+  for (const auto& [name, attempt] : stranded) {
+    try {
+      // Not a crash: the attempt folder goes, so it does not count towards max_attempts.
+      if (attempt > 0) spool_.drop_attempt(name, attempt);
+      if (fs_.kind(join(spool_.claimed(instance()), name)) != EntryKind::Missing)
+        spool_.release(instance(), name);
+      log_.info("job_released", {{"job", name}, {"reason", "spool_error"}});
+      std::scoped_lock lock(mutex_);
+      ++counters_.released;
+    } catch (const Error& e) {
+      std::scoped_lock lock(mutex_);
+      stranded_.emplace(name, attempt);
+    }
+  }
 }
 
 JobRun Scheduler::run(const Claim& claim, CancelFlag cancel) {
@@ -202,6 +285,7 @@ JobRun Scheduler::run(const Claim& claim, CancelFlag cancel) {
       .config = config_,
       .worker = worker_,
       .cancel = cancel,
+      .spool_root = spool_.root(),
       .on_stage =
           [&](std::string_view stage, double ms) {
             log_.info("job_stage", {{"job", claim.name}, {"stage", stage}, {"ms", ms}});
@@ -220,7 +304,7 @@ void Scheduler::complete(const Claim& claim, const JobRun& run) {
           std::min(config_.backoff_max_s,
                    config_.backoff_initial_s * std::pow(2.0, std::max(0, attempts.deferred)));
       const double due = clock_.now() + backoff;
-      spool_.mark_deferred(claim.name, claim.attempt, run.result.dump());
+      spool_.mark_deferred(claim.name, claim.attempt, json_text(run.result));
       spool_.defer(instance(), claim.name, due);
       log_.warn("job_deferred", {{"job", claim.name},
                                  {"attempt", claim.attempt},
@@ -234,7 +318,7 @@ void Scheduler::complete(const Claim& claim, const JobRun& run) {
       return;
     }
     commit_terminal(claim.name, run);
-  } catch (const Error& e) {
+  } catch (const std::exception& e) {
     // The commit itself failed (disk full, I/O): nothing was published, so the job is deferred
     // if it can be, or left claimed for recovery.
     log_.error("commit_failed", {{"job", claim.name}, {"message", e.what()}});
@@ -243,7 +327,8 @@ void Scheduler::complete(const Claim& claim, const JobRun& run) {
                            nlohmann::json{{"commit_error", e.what()}}.dump());
       spool_.defer(instance(), claim.name, clock_.now() + config_.backoff_initial_s);
     } catch (const Error& again) {
-      log_.error("defer_failed", {{"job", claim.name}, {"message", again.what()}});
+      hand_back(claim.name, claim.attempt, std::string("defer failed: ") + again.what());
+      return;
     }
   }
   std::scoped_lock lock(mutex_);
@@ -251,13 +336,15 @@ void Scheduler::complete(const Claim& claim, const JobRun& run) {
 }
 
 void Scheduler::commit_terminal(const std::string& name, const JobRun& run) {
-  if (!spool_.commit_result(name, run.result.dump(2) + "\n")) {
+  if (!spool_.commit_result(name, json_text(run.result))) {
     log_.warn("result_exists", {{"job", name}});
     roll_forward(instance(), name);
     return;
   }
-  spool_.finish(instance(), name, run.disposition);
+  // work/ before the move: a job file still in claimed/ is rolled forward, which clears work/
+  // again; once it is in done/ nothing would remove a work/ folder a crash left behind.
   spool_.clear_work(name);
+  spool_.finish(instance(), name, run.disposition);
   nlohmann::json fields = {{"job", name},
                            {"status", run.result.value("status", "")},
                            {"attempt", run.result.value("attempt", 0)},
@@ -292,7 +379,7 @@ void Scheduler::settle_without_running(const std::string& name, const JobFailure
   run.failure = failure;
   run.job_id = job_id_from_file_name(name).value_or(name);
   run.result = failure_result(run.job_id, failure, attempt, worker_, times, clock_.now());
-  if (!spool_.commit_result(name, run.result.dump(2) + "\n")) {
+  if (!spool_.commit_result(name, json_text(run.result))) {
     roll_forward(instance(), name);
     return;
   }
@@ -334,8 +421,8 @@ JobRun Scheduler::timed_out(const Claim& claim, double timeout_s) const {
 void Scheduler::roll_forward(const std::string& owner, const std::string& name) {
   const std::optional<std::string> status = spool_.committed_status(name);
   if (status) {
+    spool_.clear_work(name);  // before the move, as in commit_terminal
     spool_.finish(owner, name, disposition_of_status(*status));
-    spool_.clear_work(name);
   } else {
     spool_.release(owner, name);
     notice(name);
@@ -367,6 +454,12 @@ std::size_t Scheduler::recover_dead_instances() {
 
 void Scheduler::maintain(std::string_view state) {
   const double now = clock_.now();
+  bool stranded = false;
+  {
+    std::scoped_lock lock(mutex_);
+    stranded = !stranded_.empty();
+  }
+  if (stranded) retry_stranded();
   if (now >= next_deferred_) {
     double due = kNever;
     if (spool_.promote_deferred(now, due) > 0) rescan();
@@ -380,7 +473,8 @@ void Scheduler::maintain(std::string_view state) {
 
 double Scheduler::next_timer() const {
   std::scoped_lock lock(mutex_);
-  return std::min({next_rescan_, next_recovery_, next_heartbeat_, next_deferred_});
+  const double paused = claims_paused_until_ > clock_.now() ? claims_paused_until_ : kNever;
+  return std::min({next_rescan_, next_recovery_, next_heartbeat_, next_deferred_, paused});
 }
 
 void Scheduler::record_stage(std::string_view stage, double ms) {
@@ -453,7 +547,7 @@ void Scheduler::write_status(std::string_view state) {
                                      {"free_bytes_output", json_of(free_output)},
                                      {"free_bytes_spool", json_of(free_spool)},
                                      {"min_free_bytes", config_.min_free_bytes}}}};
-    fs_.write_atomic(spool_.status_file(), status.dump(2) + "\n", false);
+    fs_.write_atomic(spool_.status_file(), json_text(status), false);
     if (!config_.metrics_file.empty())
       fs_.write_atomic(config_.metrics_file, metrics_text(counts, disk_low), false);
   } catch (const Error& e) {

@@ -184,13 +184,19 @@ int serve(const ServeOptions& options) {
         arena.execute([&, job] {
           group.run([&, job] {
             tbb::this_task_arena::isolate([&] {
-              JobRun run = scheduler.run(job->claim, CancelFlag{&job->cancel});
-              if (!run.cancelled) {
-                scheduler.complete(job->claim, run);
-              } else if (job->reason.load() == static_cast<int>(StopReason::Timeout)) {
-                scheduler.complete(job->claim, scheduler.timed_out(job->claim, job->timeout_s));
-              } else {
-                scheduler.release(job->claim);
+              try {
+                JobRun run = scheduler.run(job->claim, CancelFlag{&job->cancel});
+                if (!run.cancelled) {
+                  scheduler.complete(job->claim, run);
+                } else if (job->reason.load() == static_cast<int>(StopReason::Timeout)) {
+                  scheduler.complete(job->claim, scheduler.timed_out(job->claim, job->timeout_s));
+                } else {
+                  scheduler.release(job->claim);
+                }
+              } catch (const std::exception& e) {
+                // Not expected (run and complete handle their errors); the job stays claimed
+                // and is recovered at the next start, but the slot must not leak.
+                log.error("job_task_failed", {{"job", job->claim.name}, {"message", e.what()}});
               }
             });
             {

@@ -3,6 +3,8 @@
 
 #include <charconv>
 
+#include "bluenoise/service/crash_point.h"
+
 namespace bluenoise::service {
 namespace {
 
@@ -113,7 +115,12 @@ void Spool::drop_attempt(std::string_view name, int attempt) {
 void Spool::clear_work(std::string_view name) { fs_.remove_tree(work(name)); }
 
 bool Spool::commit_result(std::string_view name, std::string_view result_json) {
-  return fs_.write_atomic(result_file(name), result_json, true);
+  const bool committed = [&] {
+    const CrashPointsInWrite crash_in_write("", "before_result_rename", name);
+    return fs_.write_atomic(result_file(name), result_json, true);
+  }();
+  if (committed) crash_point("after_result_rename", name);
+  return committed;
 }
 
 std::optional<std::string> Spool::committed_status(std::string_view name) {
@@ -126,6 +133,7 @@ std::optional<std::string> Spool::committed_status(std::string_view name) {
 }
 
 void Spool::finish(std::string_view instance, std::string_view name, Disposition d) {
+  crash_point("before_job_move", name);
   fs_.rename(join(claimed(instance), name), join(terminal(d), name), false);
 }
 

@@ -31,9 +31,17 @@ struct JobContext {
   const ServiceConfig& config;
   const WorkerInfo& worker;
   CancelFlag cancel;
+  /// The spool root, whose free space counts for min_free_bytes like the output root's ("" =
+  /// not checked, as in run-one).
+  std::string spool_root;
   /// Called for each pipeline stage with its duration (the service logs it).
   std::function<void(std::string_view stage, double ms)> on_stage;
 };
+
+/// A result or status document as written to disk: indented, newline-terminated, with any
+/// invalid UTF-8 (from a file name or an input's bytes in a message) replaced, so that writing
+/// a result can never fail on its contents.
+[[nodiscard]] std::string json_text(const nlohmann::json& value);
 
 struct JobTimes {
   std::optional<double> enqueued;  ///< when the job file reached the inbox (its mtime)

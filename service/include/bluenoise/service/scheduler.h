@@ -102,6 +102,8 @@ class Scheduler {
   void commit_terminal(const std::string& name, const JobRun& run);
   void roll_forward(const std::string& instance, const std::string& name);
   void sweep_temp_files();
+  void hand_back(const std::string& name, int attempt, const std::string& why);
+  void retry_stranded();
   [[nodiscard]] std::optional<std::string> next_pending();
   void record_stage(std::string_view stage, double ms);
   [[nodiscard]] nlohmann::json in_flight_json() const;
@@ -126,6 +128,10 @@ class Scheduler {
   mutable std::mutex mutex_;  // guards the members below
   SchedulerCounters counters_;
   std::map<std::string, Claim> in_flight_;
+  // Claims that could not be handed back (a full or failing spool): job file name -> attempt
+  // folder to drop (0: none). retry_stranded() tries again from maintain().
+  std::map<std::string, int> stranded_;
+  double claims_paused_until_ = 0.0;  // after a spool failure, claiming waits a backoff
   std::map<std::string, std::pair<double, std::size_t>, std::less<>> stage_totals_;
 };
 
