@@ -391,13 +391,8 @@ Strings serve_argv(const ServiceHarness& h) {
           h.spool().string(),          "--config", h.config_path().string()};
 }
 
-// BUG: a full spool makes the service exit. Scheduler::claim() (service/src/scheduler.cpp)
-// calls Spool::begin_attempt(), whose write of work/<job>/attempt-<n>/claim.json fails with
-// ENOSPC; nothing catches it, so it leaves serve() and the process exits 75, leaving the job in
-// claimed/<instance>/ with an attempt folder without deferred.json, i.e. counted as a worker
-// crash. Each restart on the still-full spool dies the same way, and once space returns the
-// good job is failed as `poison` (max_attempts crashes). SPEC 5: disk full is transient ->
-// deferred/ with backoff, and other jobs keep going.
+// A full spool at claim time (claim.json cannot be written) defers the job without counting
+// an attempt, and the service keeps running (SPEC 5: disk full is transient).
 TEST(DiskFull, FullSpoolAtClaimDefersTheJobAndTheServiceKeepsRunning) {
   ServiceHarness h("faults-spool-full");
   h.generate_mesh("cube", "cube.ply");
@@ -440,11 +435,8 @@ TEST(DiskFull, FullSpoolAtClaimDefersTheJobAndTheServiceKeepsRunning) {
   if (h.terminal_folder("full.json") == "done") expect_succeeded_with(h, "full", reference);
 }
 
-// BUG: when the spool fills up while a job runs, the job is stranded. Scheduler::complete()
-// (service/src/scheduler.cpp): commit_result() fails with ENOSPC ("commit_failed"), then
-// Spool::mark_deferred() fails too (its deferred.json needs space), so Spool::defer() is never
-// reached ("defer_failed") and the job file stays in claimed/<this instance>/, which only a
-// restart recovers: after space returns, the live service never finishes the job.
+// The spool fills up while a job runs: the result cannot be committed nor the deferral marker
+// written; the job is still handed back to deferred/ and commits once space returns.
 TEST(DiskFull, SpoolFillingUpDuringAJobDefersItAndItCommitsWhenSpaceReturns) {
   ServiceHarness h("faults-spool-commit");
   h.generate_mesh("cube", "cube.ply");
@@ -478,9 +470,8 @@ TEST(DiskFull, SpoolFillingUpDuringAJobDefersItAndItCommitsWhenSpaceReturns) {
   EXPECT_TRUE(h.alive());
 }
 
-// BUG: config/README.md says "Below this many free bytes on the output or spool filesystem,
-// jobs are deferred (disk_full)", but run_job() (service/src/job_runner.cpp) compares only
-// free_bytes(output_root) with min_free_bytes; the spool's free space only feeds status.json.
+// config/README.md: "Below this many free bytes on the output or spool filesystem, jobs are
+// deferred (disk_full)" -- the spool counts too.
 TEST(DiskFull, SpoolBelowMinFreeBytesDefersJobs) {
   ServiceHarness h("faults-spool-floor");
   h.generate_mesh("cube", "cube.ply");
@@ -625,12 +616,8 @@ TEST(InjectedIo, AFailedOutputWriteOrFsyncIsNeverTrustedAndTheRetryRewritesTheFi
               faults.size(), injected);
 }
 
-// BUG: an fsync failure outside a job's own output makes the whole service exit. The claim
-// (Spool::claim() -> PosixFileSystem::rename() -> fsync of inbox/ and claimed/<instance>/)
-// throws bluenoise::Error(Io) out of Scheduler::claim() and serve() (service/src/scheduler.cpp,
-// server.cpp), so the process exits 74 and every job running beside it is abandoned (each
-// counted as a crashed attempt). SPEC 5: I/O errors are transient -> deferred/, other jobs keep
-// going. The same path is what kills the service on a full spool (DiskFull tests above).
+// An fsync failure outside a job's own output (the claim's directory fsync) defers that job;
+// the service and the jobs beside it keep going (SPEC 5: I/O errors are transient).
 TEST(InjectedIo, AFailedFsyncWhileClaimingDoesNotStopTheService) {
   REQUIRE_LIBFIU();
   ServiceHarness h("faults-fiu-claim");
@@ -847,11 +834,8 @@ TEST(MeshFaults, AMeshReplacedBetweenJobsIsReadAsItIsWhenEachJobRuns) {
   EXPECT_EQ(h.stop(SIGTERM), 0);
 }
 
-// BUG: a mesh with finite coordinates so large that the bounding-box diagonal overflows
-// (1e300) fails as `bad_job` ("classification: sigma must be a positive length", exit 64 from
-// `bluenoise sample`), a message that names neither the file nor the cause: resolve_sigma()
-// (core/src/classification.cpp) throws ErrorCode::Usage for a sigma derived from the mesh, which
-// service/src/failure.cpp maps to bad_job. Expected: bad_mesh naming the file, like NaN/Inf.
+// Finite coordinates so large that the bounding-box diagonal overflows (1e300) fail as
+// bad_mesh naming the file, like NaN/Inf.
 TEST(MeshFaults, HugeFiniteCoordinatesFailAsBadMeshNamingTheFile) {
   ServiceHarness h("faults-mesh-huge");
   write_bytes(h.input_root() / "huge.off", tetrahedron_off("1e300 0 0"));

@@ -238,20 +238,26 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
     } catch (const Error& e) {
       // The spool refused a step of the claim (full, or an I/O error): give the job back and
       // pause claiming, rather than dying with the jobs that run beside it.
-      hand_back(name, attempt_begun, std::string("claim failed: ") + e.what());
+      hand_back(name, attempt_begun, e, "claim");
       break;
     }
   }
   return claims;
 }
 
-void Scheduler::hand_back(const std::string& name, int attempt, const std::string& why) {
-  log_.error("job_handed_back", {{"job", name}, {"attempt", attempt}, {"message", why}});
+void Scheduler::hand_back(const std::string& name, int attempt, const Error& error,
+                          std::string_view step) {
+  const double backoff = config_.backoff_initial_s;
+  log_.warn("job_deferred", {{"job", name},
+                             {"attempt", attempt},
+                             {"code", failure_code(failure_kind(error.code()))},
+                             {"message", std::string(step) + " failed: " + error.what()},
+                             {"retry_in_s", backoff}});
   {
     std::scoped_lock lock(mutex_);
     in_flight_.erase(name);
     stranded_[name] = attempt;
-    claims_paused_until_ = clock_.now() + config_.backoff_initial_s;
+    claims_paused_until_ = clock_.now() + backoff;
   }
   retry_stranded();
 }
@@ -264,14 +270,21 @@ void Scheduler::retry_stranded() {
   }
   for (const auto& [name, attempt] : stranded) {
     try {
-      // Not a crash: the attempt folder goes, so it does not count towards max_attempts.
+      // Not a crash: the attempt folder goes, so it does not count towards max_attempts. Then
+      // deferred/ (a rename: it needs no free space), or the inbox if even that fails.
       if (attempt > 0) spool_.drop_attempt(name, attempt);
-      if (fs_.kind(join(spool_.claimed(instance()), name)) != EntryKind::Missing)
-        spool_.release(instance(), name);
-      log_.info("job_released", {{"job", name}, {"reason", "spool_error"}});
-      std::scoped_lock lock(mutex_);
-      ++counters_.released;
-    } catch (const Error& e) {
+      if (fs_.kind(join(spool_.claimed(instance()), name)) != EntryKind::Missing) {
+        const double due = clock_.now() + config_.backoff_initial_s;
+        try {
+          spool_.defer(instance(), name, due);
+        } catch (const Error&) {
+          spool_.release(instance(), name);
+        }
+        std::scoped_lock lock(mutex_);
+        ++counters_.deferred;
+        next_deferred_ = std::min(next_deferred_, due);
+      }
+    } catch (const Error&) {
       std::scoped_lock lock(mutex_);
       stranded_.emplace(name, attempt);
     }
@@ -319,15 +332,15 @@ void Scheduler::complete(const Claim& claim, const JobRun& run) {
     }
     commit_terminal(claim.name, run);
   } catch (const std::exception& e) {
-    // The commit itself failed (disk full, I/O): nothing was published, so the job is deferred
-    // if it can be, or left claimed for recovery.
+    // The commit itself failed (disk full, I/O): nothing was published, so the job is deferred,
+    // through hand_back() when even the deferral marker cannot be written.
     log_.error("commit_failed", {{"job", claim.name}, {"message", e.what()}});
     try {
       spool_.mark_deferred(claim.name, claim.attempt,
-                           nlohmann::json{{"commit_error", e.what()}}.dump());
+                           json_text(nlohmann::json{{"commit_error", e.what()}}));
       spool_.defer(instance(), claim.name, clock_.now() + config_.backoff_initial_s);
     } catch (const Error& again) {
-      hand_back(claim.name, claim.attempt, std::string("defer failed: ") + again.what());
+      hand_back(claim.name, claim.attempt, again, "commit");
       return;
     }
   }

@@ -102,7 +102,9 @@ class Scheduler {
   void commit_terminal(const std::string& name, const JobRun& run);
   void roll_forward(const std::string& instance, const std::string& name);
   void sweep_temp_files();
-  void hand_back(const std::string& name, int attempt, const std::string& why);
+  /// Gives back a claim whose bookkeeping the spool refused (`step` failed with `error`):
+  /// defers it without counting the attempt and pauses claiming for backoff_initial_s.
+  void hand_back(const std::string& name, int attempt, const Error& error, std::string_view step);
   void retry_stranded();
   [[nodiscard]] std::optional<std::string> next_pending();
   void record_stage(std::string_view stage, double ms);
