@@ -327,3 +327,162 @@ std::string ServiceHarness::spool_summary() const {
 }
 
 }  // namespace bluenoise::testing
+
+// ---- Several services on one spool (tests/test_reliability.cpp) ----
+
+namespace bluenoise::testing {
+namespace {
+
+/// The child side of a fork: never outlive the test, default signal handling, stdin/stdout to
+/// /dev/null, stderr appended to `log`, then exec. Only async-signal-safe calls.
+[[noreturn]] void exec_service_child(pid_t parent, const char* log, std::vector<char*>& argv) {
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (::getppid() != parent) ::_exit(127);
+  sigset_t none;
+  sigemptyset(&none);
+  ::sigprocmask(SIG_SETMASK, &none, nullptr);
+  for (const int sig : {SIGTERM, SIGINT, SIGPIPE}) ::signal(sig, SIG_DFL);
+  const int log_fd = ::open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
+  const int null_fd = ::open("/dev/null", O_RDWR);
+  if (log_fd < 0 || null_fd < 0) ::_exit(127);
+  ::dup2(null_fd, 0);
+  ::dup2(null_fd, 1);
+  ::dup2(log_fd, 2);
+  ::execv(argv[0], argv.data());
+  ::_exit(127);
+}
+
+/// The state letter of /proc/<pid>/stat ('R', 'S', 'T' ...), or '?' if it cannot be read.
+char process_state(pid_t pid) {
+  const std::string stat = read_file("/proc/" + std::to_string(pid) + "/stat");
+  const std::size_t paren = stat.rfind(')');  // the command name may contain spaces
+  return paren != std::string::npos && paren + 2 < stat.size() ? stat[paren + 2] : '?';
+}
+
+}  // namespace
+
+ServiceProcess::ServiceProcess(fs::path spool, fs::path config_file, fs::path log_file)
+    : spool_(std::move(spool)), config_(std::move(config_file)), log_(std::move(log_file)) {}
+
+ServiceProcess::~ServiceProcess() {
+  if (pid_ <= 0 || exit_code_) return;
+  ::kill(pid_, SIGKILL);
+  int status = 0;
+  if (::waitpid(pid_, &status, 0) == pid_) exit_code_ = decode_status(status);
+}
+
+void ServiceProcess::start(const std::vector<std::string>& extra_args) {
+  ASSERT_TRUE(pid_ < 0 || exit_code_) << "this ServiceProcess is already running";
+  std::vector<std::string> args = {bluenoise_binary().string(),
+                                   "serve",
+                                   "--spool",
+                                   spool_.string(),
+                                   "--config",
+                                   config_.string()};
+  args.insert(args.end(), extra_args.begin(), extra_args.end());
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::string log = log_.string();
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0) << "fork failed";
+  if (pid == 0) exec_service_child(parent, log.c_str(), argv);
+  pid_ = pid;
+  exit_code_.reset();
+}
+
+bool ServiceProcess::alive() {
+  if (pid_ <= 0 || exit_code_) return false;
+  int status = 0;
+  const pid_t r = ::waitpid(pid_, &status, WNOHANG);
+  if (r == 0) return true;
+  if (r == pid_) exit_code_ = decode_status(status);
+  return false;
+}
+
+std::optional<int> ServiceProcess::stop(int sig, double timeout_s) {
+  if (!alive()) {
+    ADD_FAILURE() << "stop(" << sig << "): " << log_ << " is not running (exit code "
+                  << (exit_code_ ? std::to_string(*exit_code_) : "none") << ")\nlog tail:\n"
+                  << log_tail();
+    return exit_code_;
+  }
+  ::kill(pid_, sig);
+  if (poll_until([&] { return !alive(); }, timeout_s)) return exit_code_;
+  ADD_FAILURE() << "the service did not exit within " << timeout_s << " s of signal " << sig
+                << "; killing it\nlog tail (" << log_ << "):\n"
+                << log_tail();
+  ::kill(pid_, SIGKILL);
+  int status = 0;
+  if (::waitpid(pid_, &status, 0) == pid_) exit_code_ = decode_status(status);
+  return std::nullopt;
+}
+
+std::string ServiceProcess::log_text() const { return read_file(log_); }
+
+std::string ServiceProcess::log_tail(std::size_t lines) const {
+  const std::string text = log_text();
+  std::size_t begin = text.size();
+  for (std::size_t n = 0; begin > 0 && n <= lines;) {
+    --begin;
+    if (text[begin] == '\n') ++n;
+  }
+  return text.substr(begin);
+}
+
+std::vector<nlohmann::json> ServiceProcess::log_events() const {
+  return parse_json_lines(log_text());
+}
+
+bool ServiceProcess::log_has(const std::string& event, const std::string& job) const {
+  for (const nlohmann::json& e : log_events()) {
+    if (e.is_discarded() || e.value("event", "") != event) continue;
+    if (job.empty() || e.value("job", "") == job) return true;
+  }
+  return false;
+}
+
+fs::path write_instance_config(const ServiceHarness& h, nlohmann::json config,
+                               const std::string& instance) {
+  config["instance_id"] = instance;
+  const fs::path path = h.root() / ("service-" + instance + ".json");
+  write_bytes(path, config.dump(2) + "\n");
+  return path;
+}
+
+std::size_t drop_many(const ServiceHarness& h,
+                      const std::vector<std::pair<std::string, std::string>>& files) {
+  const fs::path staging = h.root() / "bulk-staging";
+  const fs::path inbox = h.spool() / "inbox";
+  fs::create_directories(staging);
+  fs::create_directories(inbox);
+  std::size_t failures = 0;
+  for (const auto& [name, contents] : files) {
+    const std::string staged = (staging / name).string();
+    const int fd = ::open(staged.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    const bool written = fd >= 0 && ::write(fd, contents.data(), contents.size()) ==
+                                        static_cast<ssize_t>(contents.size());
+    if (fd >= 0) ::close(fd);
+    if (!written || ::rename(staged.c_str(), (inbox / name).c_str()) != 0) ++failures;
+  }
+  return failures;
+}
+
+bool pause_process(pid_t pid, double timeout_s) {
+  if (::kill(pid, SIGSTOP) != 0) return false;
+  return poll_until([&] { return process_state(pid) == 'T'; }, timeout_s);
+}
+
+void resume_process(pid_t pid) { ::kill(pid, SIGCONT); }
+
+bool poll_until(const std::function<bool()>& condition, double timeout_s, double interval_s) {
+  const auto start = Clock::now();
+  for (;;) {
+    if (condition()) return true;
+    if (seconds_since(start) > timeout_s) return condition();
+    std::this_thread::sleep_for(std::chrono::duration<double>(interval_s));
+  }
+}
+
+}  // namespace bluenoise::testing

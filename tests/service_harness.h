@@ -121,3 +121,62 @@ class ServiceHarness {
 };
 
 }  // namespace bluenoise::testing
+
+namespace bluenoise::testing {
+
+/// One `bluenoise serve --spool S --config C EXTRA...` child with stderr to its own log file.
+/// ServiceHarness runs one service on a spool it owns; several ServiceProcesses may share one
+/// spool (tests/test_reliability.cpp), each with its own instance_id (write_instance_config()).
+class ServiceProcess {
+ public:
+  ServiceProcess(std::filesystem::path spool, std::filesystem::path config_file,
+                 std::filesystem::path log_file);
+  /// SIGKILLs the child if it still runs (paused or not).
+  ~ServiceProcess();
+  ServiceProcess(const ServiceProcess&) = delete;
+  ServiceProcess& operator=(const ServiceProcess&) = delete;
+
+  /// Forks and execs the service; the child dies with the test process (PR_SET_PDEATHSIG).
+  void start(const std::vector<std::string>& extra_args = {});
+  [[nodiscard]] pid_t pid() const { return pid_; }
+  /// True while the child runs or is paused (reaps it when it has exited).
+  bool alive();
+  /// Sends `sig` and waits up to `timeout_s` for the exit; returns the exit code (128 + signal
+  /// when killed by one) or nullopt on timeout (the child is then SIGKILLed, a failure added).
+  std::optional<int> stop(int sig, double timeout_s = 20.0);
+  [[nodiscard]] std::optional<int> exit_code() const { return exit_code_; }
+
+  [[nodiscard]] const std::filesystem::path& log_path() const { return log_; }
+  [[nodiscard]] std::string log_text() const;
+  [[nodiscard]] std::string log_tail(std::size_t lines = 40) const;
+  /// Log lines parsed as JSON (discarded values for lines that are not JSON objects).
+  [[nodiscard]] std::vector<nlohmann::json> log_events() const;
+  /// True if the log has an event `event` whose "job" field is `job` ("" = any job).
+  [[nodiscard]] bool log_has(const std::string& event, const std::string& job = "") const;
+
+ private:
+  std::filesystem::path spool_, config_, log_;
+  pid_t pid_ = -1;
+  std::optional<int> exit_code_;
+};
+
+/// Writes `config` with "instance_id" set to `instance` as <h.root()>/service-<instance>.json
+/// and returns its path.
+std::filesystem::path write_instance_config(const ServiceHarness& h, nlohmann::json config,
+                                            const std::string& instance);
+
+/// Drops many files into h's inbox/ the way producers must (written into a staging folder on
+/// the same file system, then renamed in), with plain write+rename and no per-file checks
+/// beyond a failure count: fast enough for tens of thousands. Returns how many failed.
+std::size_t drop_many(const ServiceHarness& h,
+                      const std::vector<std::pair<std::string, std::string>>& files);
+
+/// SIGSTOP to `pid`, then waits until /proc says it is stopped; false on timeout.
+bool pause_process(pid_t pid, double timeout_s = 10.0);
+/// SIGCONT to `pid`.
+void resume_process(pid_t pid);
+
+/// Polls `condition` every `interval_s` for up to `timeout_s`; true as soon as it holds.
+bool poll_until(const std::function<bool()>& condition, double timeout_s, double interval_s = 0.02);
+
+}  // namespace bluenoise::testing

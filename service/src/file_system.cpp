@@ -532,17 +532,27 @@ void PosixFileSystem::set_mtime(const std::string& path, double seconds) {
 }
 
 std::unique_ptr<FileLock> PosixFileSystem::try_lock(const std::string& path) {
-  Fd fd(open_retry(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644));
-  if (fd.get() < 0) fail(errno, "open lock file", path);
-  int rc = 0;
-  do {
-    rc = ::flock(fd.get(), LOCK_EX | LOCK_NB);
-  } while (rc != 0 && errno == EINTR);
-  if (rc != 0) {
-    if (errno == EWOULDBLOCK) return nullptr;
-    fail(errno, "lock", path);
+  // Lock files are removed by whoever holds them (recovery of a dead instance), so a lock taken
+  // on a file that was unlinked after we opened it protects nothing: check that the path still
+  // names the locked file, and start again if not.
+  for (;;) {
+    Fd fd(open_retry(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644));
+    if (fd.get() < 0) fail(errno, "open lock file", path);
+    int rc = 0;
+    do {
+      rc = ::flock(fd.get(), LOCK_EX | LOCK_NB);
+    } while (rc != 0 && errno == EINTR);
+    if (rc != 0) {
+      if (errno == EWOULDBLOCK) return nullptr;
+      fail(errno, "lock", path);
+    }
+    struct stat locked {
+    }, named{};
+    if (::fstat(fd.get(), &locked) != 0) fail(errno, "stat lock file", path);
+    if (::lstat(path.c_str(), &named) == 0 && named.st_ino == locked.st_ino &&
+        named.st_dev == locked.st_dev)
+      return std::make_unique<PosixFileLock>(fd.release());
   }
-  return std::make_unique<PosixFileLock>(fd.release());
 }
 
 std::uint64_t PosixFileSystem::free_bytes(const std::string& dir) {

@@ -4,10 +4,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <optional>
 #include <random>
+#include <thread>
 
 #include "bluenoise/errors.h"
 #include "bluenoise/service/crash_point.h"
@@ -80,17 +82,23 @@ Scheduler::~Scheduler() = default;
 
 void Scheduler::start() {
   spool_.create_layout();
-  fs_.make_dirs(spool_.claimed(instance()));
   try {
     fs_.make_dirs(config_.output_root);
   } catch (const Error& e) {
     // Not fatal: each job then fails with cannot_create_output and says why.
     log_.error("output_root_unavailable", {{"path", config_.output_root}, {"message", e.what()}});
   }
-  lock_ = fs_.try_lock(spool_.lock_file(instance()));
+  // The lock before the claim folder: another instance's recovery removes the claim folder of
+  // an instance whose lock is free. It also holds that lock for a moment while it recovers an
+  // earlier run of this id, so a busy lock is retried for a second before it means "running".
+  for (int tries = 0; !lock_ && tries < 50; ++tries) {
+    lock_ = fs_.try_lock(spool_.lock_file(instance()));
+    if (!lock_) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
   if (!lock_)
     throw Error(ErrorCode::Usage,
                 "instance id '" + instance() + "' is already running on " + spool_.root());
+  fs_.make_dirs(spool_.claimed(instance()));
   started_at_ = clock_.now();
   log_.info("instance_started", {{"instance", instance()},
                                  {"spool", spool_.root()},
@@ -169,9 +177,10 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
       const std::string inbox_path = join(spool_.inbox(), name);
       const EntryKind kind = fs_.kind(inbox_path);
       if (kind == EntryKind::Missing || kind == EntryKind::Directory) continue;
-      std::optional<double> enqueued;
-      if (kind == EntryKind::Regular) enqueued = fs_.mtime(inbox_path);
       if (!spool_.claim(instance(), name)) continue;  // another instance was faster
+      // The mtime after the rename (which keeps it): before it, another instance may take it.
+      std::optional<double> enqueued;
+      if (kind == EntryKind::Regular) enqueued = fs_.mtime(join(spool_.claimed(instance()), name));
       crash_point("after_claim", name);
       JobTimes times{enqueued, clock_.now()};
 

@@ -161,6 +161,7 @@ int serve(const ServeOptions& options) {
   std::vector<std::string> finished;
   bool draining = false;
   bool drain_cancelled = false;
+  double next_poll = 0.0;
   bool trimmed = true;  // whether the memory of the last jobs went back since the last one ran
   double drain_deadline = 0.0;
 
@@ -263,6 +264,12 @@ int serve(const ServeOptions& options) {
           job->cancel = true;
         }
       }
+    }
+    // Without inotify the inbox is rescanned at every wake-up (at least once a second), not
+    // only every rescan_interval_s.
+    if (inotify_fd.get() < 0 && !draining && now >= next_poll) {
+      scheduler.rescan();
+      next_poll = now + wake_interval;
     }
     scheduler.maintain(draining ? "draining" : "running");
   }

@@ -10,7 +10,7 @@
 // The steps, in protocol order:
 //   after_claim           inbox/J renamed into claimed/<instance>/J
 //   after_attempt_dir     work/J/attempt-<n>/ created (with its claim.json)
-//   run_job               while the job runs (after parsing, before sampling): poison jobs
+//   run_job               while the job runs (job and mesh read, sampling not started): poison
 //   mid_output            half of the output's temp file written, before fsync and rename
 //   after_output_rename   the output renamed into place
 //   before_result_rename  the result's temp file written and fsynced, not yet linked into results/
