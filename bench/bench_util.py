@@ -104,7 +104,9 @@ def git_commit(repo):
     try:
         c = subprocess.run(["git", "-C", repo, "rev-parse", "--short", "HEAD"], capture_output=True,
                            text=True, timeout=10).stdout.strip()
-        d = subprocess.run(["git", "-C", repo, "status", "--porcelain", "--untracked-files=no"],
+        # bench/results/ is rewritten by the runs themselves: it does not make the code dirty.
+        d = subprocess.run(["git", "-C", repo, "status", "--porcelain", "--untracked-files=no",
+                            "--", ".", ":!bench/results"],
                            capture_output=True, text=True, timeout=10).stdout.strip()
         return c + ("-dirty" if d else "")
     except Exception:
