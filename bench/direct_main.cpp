@@ -14,6 +14,7 @@
 // directory), to split the service overhead into "durable writes" and "the rest".
 // Only the job fields the benchmark uses are read: this is not a job validator.
 #include <fcntl.h>
+#include <oneapi/tbb/global_control.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -25,7 +26,6 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <oneapi/tbb/global_control.h>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -117,16 +117,26 @@ int run(int argc, char** argv) {
       if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
       return argv[++i];
     };
-    if (a == "--input-root") input_root = value();
-    else if (a == "--output-root") output_root = value();
-    else if (a == "--threads") threads = std::stoi(value());
-    else if (a == "--repeat") repeat = std::stoi(value());
-    else if (a == "--tsv") tsv_path = value();
-    else if (a == "--fsync") durable = true;
-    else if (a == "-h" || a == "--help") return usage(), 0;
-    else if (!a.empty() && a[0] == '-') return usage();
-    else if (jobs_dir.empty()) jobs_dir = a;
-    else return usage();
+    if (a == "--input-root")
+      input_root = value();
+    else if (a == "--output-root")
+      output_root = value();
+    else if (a == "--threads")
+      threads = std::stoi(value());
+    else if (a == "--repeat")
+      repeat = std::stoi(value());
+    else if (a == "--tsv")
+      tsv_path = value();
+    else if (a == "--fsync")
+      durable = true;
+    else if (a == "-h" || a == "--help")
+      return usage(), 0;
+    else if (!a.empty() && a[0] == '-')
+      return usage();
+    else if (jobs_dir.empty())
+      jobs_dir = a;
+    else
+      return usage();
   }
   if (jobs_dir.empty() || repeat < 1) return usage();
 
@@ -174,8 +184,9 @@ int run(int argc, char** argv) {
       const double job_ms = ms_since(t0);
       const bluenoise::StageTimings& t = r.report.timings;
       char line[512];
-      std::snprintf(line, sizeof line, "%d\t%s\t%zu\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\n",
-                    round, job.name.c_str(), r.samples.size(), job_ms, sample_ms, write_ms, t.load,
+      std::snprintf(line, sizeof line,
+                    "%d\t%s\t%zu\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\n", round,
+                    job.name.c_str(), r.samples.size(), job_ms, sample_ms, write_ms, t.load,
                     t.repair, t.subdivide, t.classify, t.sample);
       out << line;
       ++ok;
