@@ -508,8 +508,17 @@ TEST(DiskFull, SpoolBelowMinFreeBytesDefersJobs) {
 constexpr const char* kFiuRun = "/usr/bin/fiu-run";
 constexpr const char* kFiuPosixPreload = "/usr/lib/fiu/fiu_posix_preload.so";
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;  // fiu-run's LD_PRELOAD wrappers and ASan's cannot be combined
+#else
+constexpr bool kSanitized = false;
+#endif
+
 #define REQUIRE_LIBFIU()                                                                 \
   do {                                                                                   \
+    if (kSanitized)                                                                      \
+      GTEST_SKIP() << "libfiu (LD_PRELOAD) cannot run under a sanitizer build; the "     \
+                   << "release build runs these tests";                                  \
     if (!fs::exists(kFiuRun) || !fs::exists(kFiuPosixPreload))                           \
       GTEST_SKIP() << "libfiu is not installed (" << kFiuRun << ", " << kFiuPosixPreload \
                    << "): apt-get install fiu-utils libfiu-dev";                         \

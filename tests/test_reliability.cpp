@@ -39,6 +39,14 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+// Sanitizer builds run the service several times slower: fewer jobs, longer limits.
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+constexpr double kSlowdown = kSanitized ? 4.0 : 1.0;
+
 /// A positive count from the environment, else `fallback`.
 std::size_t env_count(const char* name, std::size_t fallback) {
   const char* text = std::getenv(name);
@@ -120,10 +128,10 @@ bool wait_for_terminal_count(const ServiceHarness& h, std::size_t n, double time
         died = !running();
         return died;
       },
-      timeout_s, 0.1);
+      timeout_s * kSlowdown, 0.1);
   if (ok && !died) return true;
   ADD_FAILURE() << (died ? "the service(s) exited" : "timed out") << " waiting for " << n
-                << " terminal jobs after " << timeout_s << " s limit; terminal "
+                << " terminal jobs after " << timeout_s * kSlowdown << " s limit; terminal "
                 << terminal_count(h) << "\n"
                 << h.spool_summary() << logs();
   return false;
@@ -482,9 +490,9 @@ std::map<std::string, std::size_t> expect_one_terminal_event_per_job(
   return per_instance;
 }
 
-/// 2,000 jobs on tmpfs; on a disk 600 (about 20 s there).
+/// 2,000 jobs on tmpfs; on a disk 600 (about 20 s there); 300 in sanitizer builds.
 std::size_t multi_size(const fs::path& tmpdir) {
-  return env_count("BLUENOISE_MULTI_JOBS", is_fast(tmpdir) ? 2000 : 600);
+  return env_count("BLUENOISE_MULTI_JOBS", kSanitized ? 300 : is_fast(tmpdir) ? 2000 : 600);
 }
 
 // Three instances race for the same inbox: each job is committed once, every instance takes
