@@ -44,6 +44,45 @@ int decode_status(int status) {
 
 }  // namespace
 
+void exec_logged_child(pid_t parent, const char* log, char* const* argv, char* const* envp) {
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (::getppid() != parent) ::_exit(127);
+  sigset_t none;
+  sigemptyset(&none);
+  ::sigprocmask(SIG_SETMASK, &none, nullptr);
+  for (const int sig : {SIGTERM, SIGINT, SIGPIPE}) ::signal(sig, SIG_DFL);
+  const int log_fd = ::open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
+  const int null_fd = ::open("/dev/null", O_RDWR);
+  if (log_fd < 0 || null_fd < 0) ::_exit(127);
+  ::dup2(null_fd, 0);
+  ::dup2(null_fd, 1);
+  ::dup2(log_fd, 2);
+  if (envp != nullptr) {
+    ::execve(argv[0], argv, envp);
+  } else {
+    ::execv(argv[0], argv);
+  }
+  ::_exit(127);
+}
+
+std::string tail_lines(const std::string& text, std::size_t lines) {
+  std::size_t begin = text.size();
+  for (std::size_t n = 0; begin > 0 && n <= lines;) {
+    --begin;
+    if (text[begin] == '\n') ++n;
+  }
+  return text.substr(begin);
+}
+
+bool has_event(const std::vector<nlohmann::json>& events, const std::string& event,
+               const std::string& job) {
+  for (const nlohmann::json& e : events) {
+    if (e.is_discarded() || e.value("event", "") != event) continue;
+    if (job.empty() || e.value("job", "") == job) return true;
+  }
+  return false;
+}
+
 nlohmann::json make_job(const std::string& job_id, const std::string& mesh, std::size_t n,
                         std::uint64_t seed) {
   return {{"schema_version", 1},
@@ -180,25 +219,7 @@ void ServiceHarness::start(const std::vector<std::string>& extra_args) {
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0) << "fork failed";
-  if (pid == 0) {
-    // The child: never outlive the test, default signal handling, stderr to the log.
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (::getppid() != parent) ::_exit(127);
-    sigset_t none;
-    sigemptyset(&none);
-    ::sigprocmask(SIG_SETMASK, &none, nullptr);
-    ::signal(SIGTERM, SIG_DFL);
-    ::signal(SIGINT, SIG_DFL);
-    ::signal(SIGPIPE, SIG_DFL);
-    const int log_fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    const int null_fd = ::open("/dev/null", O_RDWR);
-    if (log_fd < 0 || null_fd < 0) ::_exit(127);
-    ::dup2(null_fd, 0);
-    ::dup2(null_fd, 1);
-    ::dup2(log_fd, 2);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
+  if (pid == 0) exec_logged_child(parent, log.c_str(), argv.data());
   pid_ = pid;
   exit_code_.reset();
   expect_running_ = true;
@@ -240,13 +261,7 @@ std::optional<int> ServiceHarness::stop(int sig, double timeout_s) {
 std::string ServiceHarness::log_text() const { return read_file(log_path()); }
 
 std::string ServiceHarness::log_tail(std::size_t lines) const {
-  const std::string text = log_text();
-  std::size_t begin = text.size();
-  for (std::size_t n = 0; begin > 0 && n <= lines;) {
-    --begin;
-    if (text[begin] == '\n') ++n;
-  }
-  return text.substr(begin);
+  return tail_lines(log_text(), lines);
 }
 
 std::vector<nlohmann::json> ServiceHarness::log_events() const {
@@ -254,11 +269,7 @@ std::vector<nlohmann::json> ServiceHarness::log_events() const {
 }
 
 bool ServiceHarness::log_has(const std::string& event, const std::string& job) const {
-  for (const nlohmann::json& e : log_events()) {
-    if (e.is_discarded() || e.value("event", "") != event) continue;
-    if (job.empty() || e.value("job", "") == job) return true;
-  }
-  return false;
+  return has_event(log_events(), event, job);
 }
 
 bool ServiceHarness::wait_for(const std::function<bool()>& condition, double timeout_s,
@@ -333,25 +344,6 @@ std::string ServiceHarness::spool_summary() const {
 namespace bluenoise::testing {
 namespace {
 
-/// The child side of a fork: never outlive the test, default signal handling, stdin/stdout to
-/// /dev/null, stderr appended to `log`, then exec. Only async-signal-safe calls.
-[[noreturn]] void exec_service_child(pid_t parent, const char* log, std::vector<char*>& argv) {
-  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-  if (::getppid() != parent) ::_exit(127);
-  sigset_t none;
-  sigemptyset(&none);
-  ::sigprocmask(SIG_SETMASK, &none, nullptr);
-  for (const int sig : {SIGTERM, SIGINT, SIGPIPE}) ::signal(sig, SIG_DFL);
-  const int log_fd = ::open(log, O_WRONLY | O_CREAT | O_APPEND, 0644);
-  const int null_fd = ::open("/dev/null", O_RDWR);
-  if (log_fd < 0 || null_fd < 0) ::_exit(127);
-  ::dup2(null_fd, 0);
-  ::dup2(null_fd, 1);
-  ::dup2(log_fd, 2);
-  ::execv(argv[0], argv.data());
-  ::_exit(127);
-}
-
 /// The state letter of /proc/<pid>/stat ('R', 'S', 'T' ...), or '?' if it cannot be read.
 char process_state(pid_t pid) {
   const std::string stat = read_file("/proc/" + std::to_string(pid) + "/stat");
@@ -387,7 +379,7 @@ void ServiceProcess::start(const std::vector<std::string>& extra_args) {
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0) << "fork failed";
-  if (pid == 0) exec_service_child(parent, log.c_str(), argv);
+  if (pid == 0) exec_logged_child(parent, log.c_str(), argv.data());
   pid_ = pid;
   exit_code_.reset();
 }
@@ -422,13 +414,7 @@ std::optional<int> ServiceProcess::stop(int sig, double timeout_s) {
 std::string ServiceProcess::log_text() const { return read_file(log_); }
 
 std::string ServiceProcess::log_tail(std::size_t lines) const {
-  const std::string text = log_text();
-  std::size_t begin = text.size();
-  for (std::size_t n = 0; begin > 0 && n <= lines;) {
-    --begin;
-    if (text[begin] == '\n') ++n;
-  }
-  return text.substr(begin);
+  return tail_lines(log_text(), lines);
 }
 
 std::vector<nlohmann::json> ServiceProcess::log_events() const {
@@ -436,11 +422,7 @@ std::vector<nlohmann::json> ServiceProcess::log_events() const {
 }
 
 bool ServiceProcess::log_has(const std::string& event, const std::string& job) const {
-  for (const nlohmann::json& e : log_events()) {
-    if (e.is_discarded() || e.value("event", "") != event) continue;
-    if (job.empty() || e.value("job", "") == job) return true;
-  }
-  return false;
+  return has_event(log_events(), event, job);
 }
 
 fs::path write_instance_config(const ServiceHarness& h, nlohmann::json config,

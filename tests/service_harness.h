@@ -41,6 +41,17 @@ nlohmann::json read_json(const std::filesystem::path& p);
 /// values, so callers can report them.
 std::vector<nlohmann::json> parse_json_lines(const std::string& text);
 
+/// The child side of a fork() that runs a service for a test: dies with the parent, default
+/// signal handling, stdin/stdout to /dev/null, stderr appended to `log`, then execv(argv) (or
+/// execve(argv, envp) when envp is given). Only async-signal-safe calls.
+[[noreturn]] void exec_logged_child(pid_t parent, const char* log, char* const* argv,
+                                    char* const* envp = nullptr);
+/// The last `lines` lines of `text`.
+std::string tail_lines(const std::string& text, std::size_t lines);
+/// True if `events` (log_events()) has one named `event` whose "job" is `job` ("" = any job).
+bool has_event(const std::vector<nlohmann::json>& events, const std::string& event,
+               const std::string& job);
+
 /// A spool, input root and output root in a fresh temp dir, and a `bluenoise serve` on them.
 class ServiceHarness {
  public:

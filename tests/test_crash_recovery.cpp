@@ -83,21 +83,7 @@ class ServeProcess {
     const std::string log = h.log_path().string();
     const pid_t parent = ::getpid();
     pid_ = ::fork();
-    if (pid_ == 0) {
-      ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the test
-      if (::getppid() != parent) ::_exit(127);
-      sigset_t none;
-      sigemptyset(&none);
-      ::sigprocmask(SIG_SETMASK, &none, nullptr);
-      const int log_fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-      const int null_fd = ::open("/dev/null", O_RDWR);
-      if (log_fd < 0 || null_fd < 0) ::_exit(127);
-      ::dup2(null_fd, 0);
-      ::dup2(null_fd, 1);
-      ::dup2(log_fd, 2);
-      ::execve(argv[0], argv.data(), envp.data());
-      ::_exit(127);
-    }
+    if (pid_ == 0) exec_logged_child(parent, log.c_str(), argv.data(), envp.data());
     EXPECT_GT(pid_, 0) << "fork failed";
   }
   ~ServeProcess() {

@@ -343,11 +343,6 @@ class ExtraService {
     const pid_t parent = ::getpid();
     pid_ = ::fork();
     if (pid_ != 0) return;
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (::getppid() != parent) ::_exit(127);
-    sigset_t none;
-    sigemptyset(&none);
-    ::sigprocmask(SIG_SETMASK, &none, nullptr);
     if (under_fiu) {
       // An ASan build must tolerate the fiu preload libraries ahead of its runtime.
       const char* asan = std::getenv("ASAN_OPTIONS");
@@ -355,14 +350,7 @@ class ExtraService {
           std::string(asan ? asan : "") + ":verify_asan_link_order=0:detect_leaks=0";
       ::setenv("ASAN_OPTIONS", options.c_str(), 1);
     }
-    const int log_fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    const int null_fd = ::open("/dev/null", O_RDWR);
-    if (log_fd < 0 || null_fd < 0) ::_exit(127);
-    ::dup2(null_fd, 0);
-    ::dup2(null_fd, 1);
-    ::dup2(log_fd, 2);
-    ::execv(args[0], args.data());
-    ::_exit(127);
+    exec_logged_child(parent, log.c_str(), args.data());
   }
   ~ExtraService() {
     if (alive()) ::kill(pid_, SIGKILL);
