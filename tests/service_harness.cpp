@@ -25,10 +25,6 @@ namespace fs = std::filesystem;
 
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
 void write_bytes(const fs::path& p, const std::string& contents) {
   std::ofstream out(p, std::ios::binary | std::ios::trunc);
   out << contents;
@@ -63,6 +59,10 @@ void exec_logged_child(pid_t parent, const char* log, char* const* argv, char* c
     ::execv(argv[0], argv);
   }
   ::_exit(127);
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 std::string tail_lines(const std::string& text, std::size_t lines) {

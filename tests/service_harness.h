@@ -7,6 +7,7 @@
 
 #include <sys/types.h>
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -46,6 +47,8 @@ std::vector<nlohmann::json> parse_json_lines(const std::string& text);
 /// execve(argv, envp) when envp is given). Only async-signal-safe calls.
 [[noreturn]] void exec_logged_child(pid_t parent, const char* log, char* const* argv,
                                     char* const* envp = nullptr);
+/// Seconds of the steady clock since `start`.
+double seconds_since(std::chrono::steady_clock::time_point start);
 /// The last `lines` lines of `text`.
 std::string tail_lines(const std::string& text, std::size_t lines);
 /// True if `events` (log_events()) has one named `event` whose "job" is `job` ("" = any job).

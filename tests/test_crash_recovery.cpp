@@ -45,10 +45,6 @@ using Strings = std::vector<std::string>;
 constexpr int kCrashExitCode = 86;  // crash_point.h: kCrashPointExitCode
 constexpr std::size_t kSamples = 100;
 
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
 int decode_status(int status) {
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);

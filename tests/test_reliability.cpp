@@ -35,10 +35,6 @@ using Clock = std::chrono::steady_clock;
 using Strings = std::vector<std::string>;
 using Files = std::vector<std::pair<std::string, std::string>>;
 
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 // Sanitizer builds run the service several times slower: fewer jobs, longer limits.
 constexpr bool kSanitized = true;

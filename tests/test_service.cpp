@@ -63,10 +63,6 @@ void expect_outputs_match_result(const ServiceHarness& h, const json& result,
   EXPECT_EQ(out.value("sha256", ""), service::sha256_hex(bytes)) << name;
 }
 
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
 /// Waits for the first status.json: the service has started and scanned its inbox.
 bool wait_until_serving(ServiceHarness& h) {
   return h.wait_for([&] { return h.log_has("serving") && fs::exists(h.dir("status.json")); }, 30,
