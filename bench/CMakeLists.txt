@@ -18,3 +18,10 @@ target_link_libraries(bluenoise-refine PRIVATE bluenoise::core bluenoise_flags)
 add_executable(bluenoise-direct direct_main.cpp)
 target_link_libraries(bluenoise-direct PRIVATE bluenoise::core TBB::tbb nlohmann_json::nlohmann_json
                       bluenoise_flags)
+
+# bluenoise-remesh sample INPUT -n N [-o OUT] | measure INPUT REMESH: the triangulation (issue 3)
+# timed against the sampling, and the remesh measures of any remesh (CGAL's); see
+# run_triangulation.sh.
+add_executable(bluenoise-remesh remesh_main.cpp)
+target_link_libraries(bluenoise-remesh PRIVATE bluenoise::core TBB::tbb nlohmann_json::nlohmann_json
+                      CLI11::CLI11 bluenoise_flags)

@@ -12,6 +12,9 @@ add_library(bluenoise_core
   src/pipeline.cpp
   src/analysis.cpp
   src/ply_format.cpp
+  src/triangulation.cpp
+  src/spectrum.cpp
+  src/svg_plot.cpp
 )
 add_library(bluenoise::core ALIAS bluenoise_core)
 target_include_directories(bluenoise_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -16,6 +16,7 @@ set(BLUENOISE_SERVICE_SOURCES
   src/scheduler.cpp
   src/server.cpp
   src/run_one.cpp
+  src/analyze_command.cpp
 )
 add_library(bluenoise_service ${BLUENOISE_SERVICE_SOURCES})
 add_library(bluenoise::service ALIAS bluenoise_service)

@@ -41,6 +41,8 @@ set(BLUENOISE_TESTS
   test_crash_recovery
   test_reliability
   test_faults
+  test_triangulation
+  test_spectrum
 )
 foreach(name IN LISTS BLUENOISE_TESTS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)

@@ -570,6 +570,32 @@ double coverage_distance(const TriangleMesh& mesh, const VertexAdjacency& adjace
 
 }  // namespace
 
+ReferenceMesh build_reference_mesh(const TriangleMesh& mesh, const std::vector<Vec3>& points,
+                                   double max_edge, std::size_t max_vertices) {
+  if (!(max_edge > 0.0))
+    throw Error(ErrorCode::Usage, "reference mesh: the longest edge must be positive");
+  SubdivisionOptions sub_options;
+  sub_options.mode = SubdivisionMode::Auto;
+  sub_options.max_edge_length = max_edge;
+  sub_options.max_vertices = max_vertices;
+  ReferenceMesh ref{subdivide_midpoint(mesh, sub_options), {}, {}};
+  reorder_along_z_curve(ref.refined.mesh, 4.0 * ref.refined.longest_edge);
+  const TriangleMesh& m = ref.refined.mesh;
+  const double diagonal = bounding_box(m.positions).diagonal();
+  // A few M_ref vertices per cell: fewer cells to hash, a handful of distances per query.
+  const PointGrid vertex_grid(m.positions,
+                              std::max(3.0 * ref.refined.longest_edge, 1e-12 * diagonal));
+  const std::size_t n = points.size();
+  ref.snapped.resize(n);
+  ref.snap_distance.resize(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i)
+      std::tie(ref.snapped[i], ref.snap_distance[i]) =
+          vertex_grid.nearest(points[i], static_cast<Index>(m.positions.size()));
+  });
+  return ref;
+}
+
 PointCloud read_point_cloud_ply(const std::filesystem::path& path) {
   return parse_point_cloud(read_file_bytes(path), path.string());
 }
@@ -642,26 +668,14 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
   }
 
   // M_ref and the snapped points.
-  SubdivisionOptions sub_options;
-  sub_options.mode = SubdivisionMode::Auto;
-  sub_options.max_edge_length = options.geodesic_edge_fraction * spacing;
-  sub_options.max_vertices = options.max_reference_vertices;
-  SubdividedMesh ref = subdivide_midpoint(mesh, sub_options);
-  reorder_along_z_curve(ref.mesh, 4.0 * ref.longest_edge);
-  const TriangleMesh& m = ref.mesh;
+  const ReferenceMesh reference = build_reference_mesh(
+      mesh, points, options.geodesic_edge_fraction * spacing, options.max_reference_vertices);
+  const TriangleMesh& m = reference.refined.mesh;
   r.reference_vertices = m.positions.size();
-  r.reference_edge = ref.longest_edge;
+  r.reference_edge = reference.refined.longest_edge;
   const VertexAdjacency adjacency(m);
-  // A few M_ref vertices per cell: fewer cells to hash, a handful of distances per query.
-  const PointGrid vertex_grid(m.positions,
-                              std::max(3.0 * ref.longest_edge, 1e-12 * r.bbox_diagonal));
-  std::vector<Index> snapped(n);
-  std::vector<double> snap(n);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i)
-      std::tie(snapped[i], snap[i]) =
-          vertex_grid.nearest(points[i], static_cast<Index>(m.positions.size()));
-  });
+  const std::vector<Index>& snapped = reference.snapped;
+  const std::vector<double>& snap = reference.snap_distance;
   double snap_sum = 0.0;
   for (double d : snap) {
     r.snap_max = std::max(r.snap_max, d / spacing);
@@ -749,6 +763,8 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
     r.radius_violations += p.violations;
   }
   r.rho_geodesic = r.d_min_geodesic / spacing;
+  r.nn_geodesic.resize(n);
+  for (std::size_t i = 0; i < n; ++i) r.nn_geodesic[i] = per[i].nn / spacing;
   r.mean_nn_geodesic = finite > 0 ? nn_sum / static_cast<double>(finite) : kInf;
   if (radii != nullptr) r.radius_ratio_min = pair_ratio;
 

@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 
 #include <chrono>
+#include <string>
 
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_topology.h"
@@ -31,9 +32,49 @@ void finish_stage(const PipelineOptions& options, std::string_view stage, double
   options.sampling.cancel.check();
 }
 
+PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& requested);
+
+/// The triangulation failed at the requested N: finds the smallest of 2N, 4N, 8N at which
+/// it works (sampling again from scratch, without stage callbacks) and throws Error(Usage)
+/// naming it, or saying that even 8N was not enough.
+[[noreturn]] void fail_with_needed_count(const TriangleMesh& mesh, const PipelineOptions& options,
+                                         const TriangulationError& failure) {
+  const std::size_t n = options.sampling.target_samples;
+  const long genus = topology_stats(mesh).genus;
+  std::string needed;
+  for (std::size_t k = 2; k <= 8 && needed.empty(); k *= 2) {
+    PipelineOptions retry = options;
+    retry.on_stage = nullptr;
+    retry.sampling.target_samples = k * n;
+    try {
+      static_cast<void>(run_pipeline(mesh, retry));
+      needed = "at least ~" + std::to_string(k * n);
+    } catch (const TriangulationError&) {
+      // not enough either: try twice as many
+    } catch (const Error&) {
+      break;  // e.g. M_sub would be too large
+    }
+  }
+  if (needed.empty()) needed = "more than " + std::to_string(8 * n);
+  throw Error(ErrorCode::Usage, std::string(failure.what()) + "; the triangulation needs " +
+                                    needed + " samples for this mesh (genus " +
+                                    std::to_string(genus) + "), got " + std::to_string(n) +
+                                    ": raise -n");
+}
+
 }  // namespace
 
-PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requested) {
+PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& options) {
+  try {
+    return run_pipeline(mesh, options);
+  } catch (const TriangulationError& failure) {
+    fail_with_needed_count(mesh, options, failure);
+  }
+}
+
+namespace {
+
+PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& requested) {
   PipelineOptions options = requested;
   if (!(options.sampling.alpha > 0.0))
     options.sampling.alpha =
@@ -112,10 +153,25 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& requ
   report.passes = sampled.passes;
   report.inserted = sampled.inserted;
   report.radius_scale = sampled.radius_scale;
+
+  if (options.triangulate) {
+    TriangulationOptions tri_options = options.triangulation;
+    tri_options.cancel = options.sampling.cancel;
+    TriangulationResult remesh =
+        triangulate_samples(sub.mesh, adjacency, sampled.vertices, classification, tri_options);
+    report.timings.triangulate = clock.lap();
+    finish_stage(options, "triangulate", report.timings.triangulate);
+    report.remesh = measure_remesh(mesh, remesh.mesh, options.remesh_measure);
+    report.remesh_measure_ms = clock.lap();
+    report.triangulation = remesh.stats;
+    result.remesh = std::move(remesh.mesh);
+  }
   result.samples = std::move(sampled.samples);
   report.peak_rss_bytes = peak_rss_bytes();
   return result;
 }
+
+}  // namespace
 
 PipelineResult sample_loaded(const LoadedMesh& loaded, const std::string& name, double load_ms,
                              const PipelineOptions& options) {

@@ -17,6 +17,7 @@
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_io.h"
 #include "bluenoise/pipeline.h"
+#include "bluenoise/service/analyze_command.h"
 #include "bluenoise/service/config.h"
 #include "bluenoise/service/report_json.h"
 #include "bluenoise/service/run_one.h"
@@ -194,6 +195,9 @@ int run_command_line(int argc, char** argv) {
                           "Result JSON path (default: <output-root>/<job_id>.result.json)");
   run_one_flags.add_to(*run_one_cmd);
 
+  std::shared_ptr<AnalyzeArgs> analyze;
+  CLI::App* analyze_cmd = add_analyze_command(app, analyze);
+
   std::string health_spool;
   CLI::App* health_cmd =
       app.add_subcommand("healthcheck", "Exit 0 if the service on this spool is healthy");
@@ -220,6 +224,7 @@ int run_command_line(int argc, char** argv) {
       return service::run_one(run_one_options);
     }
     if (*health_cmd) return service::healthcheck(health_spool);
+    if (*analyze_cmd) return run_analyze(*analyze);
   } catch (const Error& e) {
     spdlog::error("{}", e.what());
     return e.exit_code();

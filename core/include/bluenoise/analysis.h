@@ -11,6 +11,7 @@
 
 #include "bluenoise/geodesic.h"
 #include "bluenoise/mesh.h"
+#include "bluenoise/subdivision.h"
 
 namespace bluenoise {
 
@@ -99,7 +100,27 @@ struct QualityReport {
   double reference_edge = 0.0;  ///< longest edge of M_ref, mesh units
   double snap_max = 0.0;        ///< largest point-to-snapped-vertex distance / spacing
   double snap_mean = 0.0;       ///< mean of the same
+
+  /// Per point: geodesic nearest-neighbour distance / spacing (+infinity when isolated); the
+  /// data behind mean_nn_geodesic, for histograms.
+  std::vector<double> nn_geodesic;
 };
+
+/// M_ref, the reference mesh geodesics are measured on, and the points snapped to it.
+struct ReferenceMesh {
+  SubdividedMesh refined;             ///< the input split at edge midpoints, Z-order renumbered
+  std::vector<Index> snapped;         ///< per point: its nearest M_ref vertex
+  std::vector<double> snap_distance;  ///< per point: distance to that vertex, mesh units
+};
+
+/// Builds M_ref: `mesh` midpoint-subdivided until every edge is at most `max_edge` (mesh units,
+/// > 0), vertices renumbered along a Z-order curve (memory locality of geodesic searches), and
+/// every point snapped to its nearest M_ref vertex (exact, hash grid). Shared by
+/// analyze_samples() and the surface spectrum. Throws Error(Usage) when M_ref would have more
+/// than `max_vertices` vertices. Thread-safe (parallel with oneTBB).
+[[nodiscard]] ReferenceMesh build_reference_mesh(const TriangleMesh& mesh,
+                                                 const std::vector<Vec3>& points, double max_edge,
+                                                 std::size_t max_vertices);
 
 /// Measures `points` on `mesh` (a repaired mesh: edge-manifold; the points should lie on it).
 /// `radii`, when given, has one Poisson-disk radius per point (mesh units). Euclidean measures

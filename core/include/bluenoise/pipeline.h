@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -16,6 +17,7 @@
 #include "bluenoise/mesh_repair.h"
 #include "bluenoise/sampling.h"
 #include "bluenoise/subdivision.h"
+#include "bluenoise/triangulation.h"
 
 namespace bluenoise {
 
@@ -39,8 +41,15 @@ struct PipelineOptions {
   std::size_t max_subdivided_vertices = 40'000'000;
   ClassificationOptions classification;
   RepairOptions repair;
+  /// Paper step 4: triangulate the samples on M_sub after sampling (PipelineResult::remesh,
+  /// SamplingReport::remesh). When the samples are too few for the mesh's topology, sample_mesh
+  /// throws Error(Usage) naming the count that works (see triangulation.h).
+  bool triangulate = false;
+  TriangulationOptions triangulation;
+  RemeshMeasureOptions remesh_measure;
   /// Called after each stage with its name ("load", "repair", "subdivide", "classify",
-  /// "sample") and wall time in ms; the service logs these as they happen. May be empty.
+  /// "sample", "triangulate") and wall time in ms; the service logs these as they happen. May be
+  /// empty.
   std::function<void(std::string_view stage, double ms)> on_stage;
 };
 
@@ -84,11 +93,19 @@ struct SamplingReport {
   double radius_scale = 1.0;
   StageTimings timings;
   std::size_t peak_rss_bytes = 0;
+  /// With options.triangulate: the remesh measured against the repaired input. Its
+  /// measurement time is `remesh_measure_ms` (not part of timings.triangulate).
+  std::optional<RemeshQuality> remesh;
+  std::optional<TriangulationStats> triangulation;
+  double remesh_measure_ms = 0.0;
 };
 
 struct PipelineResult {
   SampleSet samples;
   SamplingReport report;
+  /// With options.triangulate: the remesh; its vertex i is sample i, so
+  /// write_mesh(path, *remesh, &samples) carries the sample properties.
+  std::optional<TriangleMesh> remesh;
 };
 
 /// Samples an already repaired mesh (or a generated shape). Fills every report field except the

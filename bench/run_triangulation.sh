@@ -1,0 +1,154 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# Issue 3: the triangulation of the samples (sample_file with triangulate = true) against the
+# sampling stage, and its quality beside CGAL 5.5's isotropic remeshing at the same vertex
+# count, on the paper's three CAD meshes at N = 1,000 and 10,000.
+#
+#   bench/run_triangulation.sh [OUTDIR]      (default /tmp/bluenoise-bench/triangulation)
+#
+# Environment: see bench_common.sh (BLUENOISE_BUILD must hold bench/bluenoise-remesh);
+# TRI_RUNS (3 timed runs per case, medians reported), TRI_NS ("1000 10000"), TRI_MESHES
+# ("fandisk.obj rocker-arm.obj socket.off"), CGAL_BUILD_DIR (/tmp/bluenoise-cgal-build),
+# CGAL_MODE (constrain | protect, see peers/cgal/cgal_remesh.cpp), FEATURE_ANGLE (25, the
+# default TriangulationOptions::feature_angle_deg).
+# Installs libcgal-dev with apt-get when missing (never part of the project build), builds
+# bench/peers/cgal, and writes OUTDIR/json/*.json, the remeshes OUTDIR/{ours,cgal}_*.off and
+# bench/results/triangulation.md. Both remeshes are measured by the same measure_remesh().
+set -euo pipefail
+source "$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/bench_common.sh"
+
+outdir="${1:-/tmp/bluenoise-bench/triangulation}"
+runs="${TRI_RUNS:-3}"
+read -r -a ns <<<"${TRI_NS:-1000 10000}"
+read -r -a meshes <<<"${TRI_MESHES:-fandisk.obj rocker-arm.obj socket.off}"
+cgal_build="${CGAL_BUILD_DIR:-/tmp/bluenoise-cgal-build}"
+cgal_mode="${CGAL_MODE:-constrain}"
+angle="${FEATURE_ANGLE:-25}"
+remesh="${BLUENOISE_REMESH:-$bench_build/bench/bluenoise-remesh}"
+if [[ ! -x "$remesh" ]]; then
+  bench_say "bluenoise-remesh not found at $remesh (cmake --build $bench_build --target bluenoise-remesh)"
+  exit 66
+fi
+mkdir -p "$outdir/json" "$outdir/meshes" "$BN_RESULTS"
+outdir="$(cd "$outdir" && pwd)"
+
+if ! dpkg -s libcgal-dev >/dev/null 2>&1; then
+  bench_say "installing libcgal-dev"
+  sudo_cmd=()
+  [[ "$(id -u)" != 0 ]] && sudo_cmd=(sudo)
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo_cmd[@]}" apt-get install -y --no-install-recommends libcgal-dev ||
+    { "${sudo_cmd[@]}" apt-get update -qq &&
+      "${sudo_cmd[@]}" apt-get install -y --no-install-recommends libcgal-dev; }
+fi
+cmake -S "$bench_here/peers/cgal" -B "$cgal_build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build "$cgal_build" -j2 >/dev/null
+cgal="$cgal_build/cgal_remesh"
+
+started="$(date -Iseconds)"
+load_before="$(bench_loadavg)"
+for m in "${meshes[@]}"; do
+  name="${m%.*}"
+  in="$BN_MESHES/$m"
+  [[ -f "$in" ]] || { bench_say "missing $in"; exit 66; }
+  # CGAL gets the repaired input the sampler sees (its OFF reader is then never the issue).
+  "$remesh" repair "$in" "$outdir/meshes/$name.off" >/dev/null
+  for n in "${ns[@]}"; do
+    for ((i = 1; i <= runs; i++)); do
+      bench_say "$name N=$n ours run $i"
+      "$remesh" sample "$in" -n "$n" --seed 0 --threads "$BN_THREADS" \
+        -o "$outdir/ours_${name}_$n.off" >"$outdir/json/ours_${name}_${n}_$i.json"
+    done
+    v="$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["output"]["V"])' \
+      "$outdir/json/ours_${name}_${n}_1.json")"
+    bench_say "$name N=$n CGAL at $v vertices"
+    "$cgal" "$outdir/meshes/$name.off" "$outdir/cgal_${name}_$n.off" "$v" "$angle" 5 "$cgal_mode" \
+      >"$outdir/json/cgal_${name}_$n.json"
+    "$remesh" measure "$in" "$outdir/cgal_${name}_$n.off" >"$outdir/json/cgalq_${name}_$n.json"
+  done
+done
+
+python3 - "$outdir" "$BN_RESULTS/triangulation.md" "$started" "$load_before" "$(bench_loadavg)" \
+  "$runs" "$cgal_mode" "$angle" "${ns[*]}" "${meshes[*]}" <<'PY'
+import glob, json, os, statistics, sys
+out, md, started, load0, load1, runs, mode, angle, ns, meshes = sys.argv[1:11]
+ns = ns.split(); meshes = [m.rsplit('.', 1)[0] for m in meshes.split()]
+J = lambda p: json.load(open(p))
+rows, timing, checks = [], [], []
+fig = [('quality_mean', 'mean Q', True), ('quality_min', 'min Q', True),
+       ('angle_min_deg', 'min angle', True), ('angle_mean_deg', 'mean smallest angle', True),
+       ('angle_below_30_percent', '% < 30°', False), ('hausdorff_percent', 'Hausdorff %diag', False)]
+for m in meshes:
+    for n in ns:
+        ours = [J(p) for p in sorted(glob.glob(f'{out}/json/ours_{m}_{n}_*.json'))]
+        o = ours[0]
+        c = J(f'{out}/json/cgalq_{m}_{n}.json'); cr = J(f'{out}/json/cgal_{m}_{n}.json')
+        med = lambda k: statistics.median(r['ms'][k] for r in ours)
+        tri, smp = med('triangulate'), med('sample')
+        timing.append(f"| {m} | {n} | {o['samples']} | {o['subdivided_vertices']} | {smp:.0f} | {tri:.0f} | "
+                      f"{100*tri/smp:.0f}% | {med('measure'):.0f} | {cr['ms']:.0f} |")
+        for who, q in (('ours', o), ('CGAL', c)):
+            i, u = q['input'], q['output']
+            rows.append(f"| {m} | {n} | {who} | {u['V']} | {u['E']} | {u['F']} | {u['boundary_loops']} | "
+                        f"{i['euler']} / {u['euler']} | {i['genus']} / {u['genus']} | "
+                        f"{'yes' if q['meets_guarantees'] else 'NO'} | {q['quality_min']:.3f} | "
+                        f"{q['quality_mean']:.3f} | {q['angle_min_deg']:.1f} | {q['angle_mean_deg']:.1f} | "
+                        f"{q['angle_below_30_percent']:.1f} | {q['hausdorff_percent']:.3f} |")
+        for k, label, higher in fig:
+            a, b = o[k], c[k]
+            ok = a >= 0.9 * b if higher else a <= 1.1 * b + 1e-12
+            checks.append(f"| {m} | {n} | {label} | {a:.3f} | {b:.3f} | {'ok' if ok else 'WORSE by more than 10%'} |")
+        if m == 'fandisk' and n == '1000':
+            targets = [('mean Q ≥ 0.85', o['quality_mean'] >= 0.85, f"{o['quality_mean']:.3f}"),
+                       ('smallest angle ≥ 20°', o['angle_min_deg'] >= 20, f"{o['angle_min_deg']:.1f}°"),
+                       ('< 5% of triangles with an angle < 30°', o['angle_below_30_percent'] < 5,
+                        f"{o['angle_below_30_percent']:.1f}%"),
+                       ('Hausdorff ≤ 0.5% of the diagonal', o['hausdorff_percent'] <= 0.5,
+                        f"{o['hausdorff_percent']:.3f}%")]
+with open(md, 'w') as f:
+    f.write(f"""# Triangulation of the samples (issue 3)
+
+Generated by `bench/run_triangulation.sh` on {started} (load average before {load0}, after {load1});
+{runs} timed runs per case (seed 0), medians. Command:
+
+```sh
+BLUENOISE_BUILD=build-tri bench/run_triangulation.sh /tmp/bluenoise-bench/triangulation
+```
+
+Ours: `bluenoise-remesh sample MESH -n N --seed 0 --threads 2` (sample_file with
+`triangulate = true`, default options: feature angle {angle}°). CGAL: CGAL 5.5
+`isotropic_remeshing` (5 iterations, mode `{mode}`: sharp edges at the same {angle}° detected by
+`detect_sharp_edges`, plus the borders, constrained; corners fixed; see
+`bench/peers/cgal/cgal_remesh.cpp`), target edge length searched until the vertex count is within
+1% of ours. Both remeshes are measured by the same `measure_remesh()` (`bluenoise-remesh
+measure`) against the repaired input; Hausdorff is two-sided, on 100,000 points per surface plus
+the vertices.
+
+## Time: triangulation stage against the sampling stage (target ≤ 50%)
+
+| mesh | N | samples | M_sub vertices | sample ms | triangulate ms | ratio | measure ms | CGAL ms (kept run) |
+|---|---|---|---|---|---|---|---|---|
+""" + "\n".join(timing) + """
+
+## Topology and quality
+
+Euler characteristic and genus as input / output. "guarantees": closed or same boundary loops,
+manifold, consistently oriented like the input, no duplicate or degenerate triangle, same genus.
+
+| mesh | N | tool | V | E | F | boundary loops | χ in / out | genus in / out | guarantees | min Q | mean Q | min angle ° | mean smallest angle ° | % < 30° | Hausdorff % diag |
+|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|
+""" + "\n".join(rows) + """
+
+## FANDISK at N = 1,000: the issue's targets
+
+| target | met | ours |
+|---|---|---|
+""" + "\n".join(f"| {t} | {'yes' if ok else 'NO'} | {v} |" for t, ok, v in targets) + """
+
+## Not worse than CGAL by more than 10%
+
+| mesh | N | figure | ours | CGAL | verdict |
+|---|---|---|---|---|---|
+""" + "\n".join(checks) + "\n")
+print(md)
+PY

@@ -1,0 +1,162 @@
+// SPDX-License-Identifier: MIT
+// Triangulation of the samples (paper step 4, SPEC 2.7, issue 3) and the measurements of a
+// remesh against its input (topology, triangle quality, Hausdorff distance).
+//
+// Decisions (issue 3):
+// - Connectivity: the dual of the samples' geodesic Voronoi diagram on M_sub. Every M_sub
+//   vertex is labelled with its nearest sample (multi-source Dijkstra on the edges of M_sub);
+//   every M_sub triangle whose three corners carry three distinct labels gives one output
+//   triangle, oriented like that M_sub triangle, so the output is oriented like the input.
+//   Dijkstra rather than fast marching: the labels only need connected cells (each vertex takes
+//   its label from a neighbour on its shortest path), and the metrication error only bends the
+//   Voronoi edges slightly; the edge flips below remove the effect on the triangles.
+// - Creases and boundaries: the "feature graph" of M_sub is its boundary edges and the edges
+//   whose two endpoints are classified sharp or corner and whose dihedral angle is at least
+//   feature_angle_deg. Its vertices are labelled first by a 1D Voronoi diagram along the graph
+//   (sources: the samples on it) and keep that label; the 2D labelling then grows from the
+//   samples and from those vertices. Consecutive samples along a crease or boundary thus own
+//   adjacent cells across a feature edge, and their dual edge is an output edge (a boundary
+//   edge of the output on an open boundary).
+// - Ambiguities are resolved locally, in this order: triangles repeated with the same
+//   orientation (a Voronoi vertex split over adjacent M_sub triangles) are merged; a crease
+//   sample whose cell is in no dual triangle (enclosed by its neighbours along a short crease
+//   loop) gets the crease cut around its cell and the labelling is redone; a sample whose cell
+//   touches only two others (a degree-2 "flap" (c, a, b) + (c, b, a)) is inserted into the edge
+//   (a, b) (an edge split); three cells meeting at two Voronoi vertices and nowhere else give a
+//   "pillow" (a, b, c) + (a, c, b) attached only at its corners, which is removed; two cells
+//   touching in two places give an edge with four triangles, and one pair of them is flipped
+//   (best smallest angle, no fold); a sample still in no triangle is inserted into the
+//   neighbouring output triangle that contains its projection (1-to-3 split) or, on an open
+//   boundary, into the nearest boundary edge. When the result still fails a check, the
+//   labelling is redone on M_sub refined by one 1-to-4 midpoint split (discretisation
+//   artefacts vanish), up to max_refinements times.
+// - Quality: an interior edge that is not a feature edge is flipped when that raises the
+//   smaller of the two triangles' smallest angles (the Delaunay criterion in the plane) and the
+//   two triangles, before and after, are within max_flip_dihedral_deg of each other (any
+//   dihedral when one triangle is degenerate, but never a fold); a flip never creates an
+//   existing edge nor a vertex with fewer than three triangles. Vertices never move: vertex i
+//   of the output is sample i. (Measured: raising max_flip_dihedral_deg from 12 to 45 degrees
+//   leaves FANDISK's quality at N = 1000 unchanged; the poor triangles come from the sampling
+//   itself, crease samples being about twice as dense as the smooth ones next to them.)
+// - Cost: the two labelling sweeps are label-correcting Dijkstra with a bucket queue, linear in
+//   practice; M_sub's topology is counted from its adjacency, not with topology_stats().
+// - Verification, always, at the end: every sample is a vertex; edge- and vertex-manifold;
+//   consistently oriented; no duplicate triangle (same three vertices) and no degenerate one
+//   (Q below kDegenerateQuality); the same components, boundary loops and genus as M_sub.
+//   A result that fails is never returned: triangulate_samples() throws TriangulationError.
+// - Too few samples for the topology (a cell that is an annulus around a handle, a thin part):
+//   TriangulationError (ErrorCode::Usage, exit 64). sample_mesh() with triangulate = true
+//   catches it, re-runs the sampler with 2N, 4N, ... (up to 8 N) to find a count that works,
+//   and throws Error(Usage) saying "the triangulation needs at least ~K samples for this mesh
+//   (genus G), got N". We fail rather than return a remesh flagged as invalid, because a
+//   caller that writes the mesh would otherwise ship a broken file; the error names the fix.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "bluenoise/classification.h"
+#include "bluenoise/errors.h"
+#include "bluenoise/mesh.h"
+#include "bluenoise/mesh_topology.h"
+
+namespace bluenoise {
+
+/// A triangle with Q below this counts as degenerate (Q = 1 for an equilateral triangle;
+/// 1e-3 is a triangle whose smallest angle is about 0.03 degrees).
+inline constexpr double kDegenerateQuality = 1e-3;
+
+struct TriangulationOptions {
+  /// Crease edges of M_sub: dihedral angle (between face normals) at least this, in degrees,
+  /// with both endpoints classified sharp or corner. 25 is just under the classifier's sharp
+  /// threshold (lambda2 >= 0.05, about a 26 degree crease).
+  double feature_angle_deg = 25.0;
+  /// Edge flips only between triangles whose normals differ by at most this (degrees).
+  double max_flip_dihedral_deg = 12.0;
+  bool improve = true;      ///< run the Delaunay edge flips
+  int max_refinements = 2;  ///< 1-to-4 refinements of M_sub tried when the dual fails a check
+  CancelFlag cancel{};
+};
+
+/// What the triangulation had to do, for the report.
+struct TriangulationStats {
+  int refinements = 0;                ///< M_sub refinements that were needed
+  std::size_t flap_splits = 0;        ///< degree-2 flaps resolved by an edge split
+  std::size_t merged_duplicates = 0;  ///< same-orientation repeats of a dual triangle merged
+  std::size_t pillows_removed = 0;    ///< isolated pairs (a, b, c) + (a, c, b) removed
+  std::size_t crease_cuts = 0;        ///< relabellings with the crease cut at enclosed samples
+  std::size_t edges_unzipped = 0;     ///< edges of cells touching twice, one side flipped
+  std::size_t orphans_inserted = 0;   ///< samples in no dual triangle, inserted by a 1-to-3 split
+  std::size_t flips = 0;              ///< edge flips done by the quality pass
+  std::size_t feature_edges = 0;      ///< output edges that follow a crease or a boundary
+};
+
+struct TriangulationResult {
+  TriangleMesh mesh;  ///< vertex i is sample i (positions copied from M_sub)
+  TriangulationStats stats;
+};
+
+/// Thrown when the dual cannot be made to meet the guarantees (ErrorCode::Usage): almost always
+/// too few samples for the mesh's topology. what() says which check failed.
+class TriangulationError : public Error {
+ public:
+  explicit TriangulationError(const std::string& message) : Error(ErrorCode::Usage, message) {}
+};
+
+/// Triangulates the samples sitting on the vertices `samples` of `sub` (M_sub; edge- and
+/// vertex-manifold, oriented, as subdivide_midpoint() makes it) using `classification` (of
+/// sub's vertices) for the creases. Preconditions: the sample vertices are distinct and in
+/// range, adjacency is VertexAdjacency(sub). Throws TriangulationError when a guarantee cannot
+/// be met, Error(Usage) on bad arguments, Cancelled. Pure function; thread-safe.
+[[nodiscard]] TriangulationResult triangulate_samples(const TriangleMesh& sub,
+                                                      const VertexAdjacency& adjacency,
+                                                      const std::vector<Index>& samples,
+                                                      const Classification& classification,
+                                                      const TriangulationOptions& options = {});
+
+/// Everything issue 3 asks to report about a remesh, measured against its input.
+struct RemeshQuality {
+  TopologyStats input;
+  TopologyStats output;
+  std::size_t nonmanifold_vertices = 0;  ///< output vertices whose faces are not one fan
+  std::size_t inconsistent_edges = 0;    ///< output edges whose two faces run them the same way
+  std::size_t duplicate_triangles = 0;   ///< output triangles repeating another's vertex set
+  std::size_t degenerate_triangles = 0;  ///< output triangles with Q < kDegenerateQuality
+  /// Area fraction of the output whose normal agrees (positive dot product) with the normal of
+  /// the nearest input triangle; the output is oriented like the input when this is > 0.5.
+  double orientation_agreement = 0.0;
+  // Triangle quality Q = 2 sqrt(3) S / (p h_max) (S area, p semi-perimeter, h_max longest edge).
+  double quality_min = 0.0;
+  double quality_mean = 0.0;
+  // Smallest angle of each triangle, degrees: its minimum and mean over the triangles, and the
+  // percentage of triangles whose smallest angle is under 30 degrees.
+  double angle_min_deg = 0.0;
+  double angle_mean_deg = 0.0;
+  double angle_below_30_percent = 0.0;
+  // Hausdorff distance (sampled), in % of the input's bounding-box diagonal.
+  double hausdorff_percent = 0.0;            ///< max of the two one-sided distances
+  double hausdorff_to_input_percent = 0.0;   ///< max over output points of distance to input
+  double hausdorff_to_remesh_percent = 0.0;  ///< max over input points of distance to output
+  double mean_distance_percent = 0.0;        ///< mean over both point sets
+  std::size_t hausdorff_points = 0;          ///< points sampled, both sides together
+
+  /// Closed/open, manifold, oriented, no duplicate or degenerate triangle, and the same
+  /// components, boundary loops and genus as the input.
+  [[nodiscard]] bool meets_guarantees() const;
+};
+
+struct RemeshMeasureOptions {
+  /// Points sampled on each surface for the Hausdorff distance (besides all the vertices),
+  /// spread over the triangles in proportion to their area.
+  std::size_t hausdorff_points = 100'000;
+};
+
+/// Measures `remesh` against `input` (both indexed triangle meshes; any vertex count). Nearest
+/// points come from an AABB tree over each mesh's triangles, queried in parallel (oneTBB).
+/// Deterministic; pure function; thread-safe. Independent of the sampler (bluenoise analyze
+/// --mesh calls it on any pair of meshes).
+[[nodiscard]] RemeshQuality measure_remesh(const TriangleMesh& input, const TriangleMesh& remesh,
+                                           const RemeshMeasureOptions& options = {});
+
+}  // namespace bluenoise

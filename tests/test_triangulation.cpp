@@ -1,0 +1,345 @@
+// SPDX-License-Identifier: MIT
+// Triangulation of the samples (issue 3, SPEC 2.7): the guarantees on generated shapes and on
+// the real meshes, creases and boundaries followed by output edges, the measurements, and the
+// failure at a far too small N. Checks are independent of the library's own verification.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <string>
+
+#include "bluenoise/mesh_io.h"
+#include "bluenoise/mesh_repair.h"
+#include "bluenoise/pipeline.h"
+#include "bluenoise/shapes.h"
+#include "bluenoise/triangulation.h"
+#include "test_support.h"
+
+namespace bluenoise::testing {
+namespace {
+
+PipelineOptions remesh_options(std::size_t n, std::uint64_t seed = 1) {
+  PipelineOptions options;
+  options.sampling.target_samples = n;
+  options.sampling.seed = seed;
+  options.triangulate = true;
+  options.remesh_measure.hausdorff_points = 20'000;
+  return options;
+}
+
+/// Signed volume (positive for an outward-oriented closed mesh).
+double signed_volume(const TriangleMesh& m) {
+  double v = 0.0;
+  for (const auto& t : m.triangles)
+    v += m.positions[t[0]].dot(m.positions[t[1]].cross(m.positions[t[2]])) / 6.0;
+  return v;
+}
+
+/// Independent check of the guarantees: every undirected edge has one face (boundary) or two
+/// faces running it in opposite directions; each vertex's faces form one fan; no repeated
+/// vertex set; no zero-area triangle; every vertex used. Returns "" or what failed.
+std::string independent_check(const TriangleMesh& m) {
+  std::map<std::pair<Index, Index>, int> directed;
+  std::set<std::array<Index, 3>> sets;
+  std::vector<int> used(m.positions.size(), 0);
+  for (const auto& t : m.triangles) {
+    std::array<Index, 3> s = t;
+    std::sort(s.begin(), s.end());
+    if (!sets.insert(s).second) return "duplicate triangle";
+    if (s[0] == s[1] || s[1] == s[2]) return "repeated vertex in a triangle";
+    const Vec3 n =
+        (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]);
+    if (!(n.norm() > 1e-14)) return "zero-area triangle";
+    for (int i = 0; i < 3; ++i) {
+      if (++directed[{t[i], t[(i + 1) % 3]}] > 1) return "edge used twice in one direction";
+      ++used[t[i]];
+    }
+  }
+  for (int u : used)
+    if (u == 0) return "unused vertex";
+  // Vertex fans: link edges (x -> y) of the faces (v, x, y) must form one path or cycle.
+  std::vector<std::map<Index, Index>> link(m.positions.size());
+  for (const auto& t : m.triangles)
+    for (int i = 0; i < 3; ++i) link[t[i]][t[(i + 1) % 3]] = t[(i + 2) % 3];
+  for (std::size_t v = 0; v < link.size(); ++v) {
+    const auto& l = link[v];
+    std::set<Index> targets;
+    for (const auto& [x, y] : l) targets.insert(y);
+    Index start = l.begin()->first;
+    int starts = 0;
+    for (const auto& [x, y] : l)
+      if (!targets.count(x)) start = x, ++starts;
+    if (starts > 1) return "vertex with two fans";
+    std::size_t steps = 0;
+    Index x = start;
+    while (l.count(x) && steps <= l.size()) {
+      x = l.at(x);
+      ++steps;
+      if (x == start) break;
+    }
+    if (steps != l.size()) return "vertex with two fans";
+  }
+  return {};
+}
+
+void expect_guarantees(const TriangleMesh& input, const PipelineResult& r) {
+  ASSERT_TRUE(r.remesh.has_value());
+  ASSERT_TRUE(r.report.remesh.has_value());
+  const TriangleMesh& out = *r.remesh;
+  EXPECT_EQ(out.positions.size(), r.samples.size());
+  for (std::size_t i = 0; i < out.positions.size(); ++i)
+    ASSERT_EQ(out.positions[i], r.samples.positions[i]) << "vertex " << i << " is not sample " << i;
+  EXPECT_EQ(independent_check(out), "");
+  const TopologyStats a = topology_stats(input), b = topology_stats(out);
+  EXPECT_EQ(b.nonmanifold_edges, 0u);
+  EXPECT_EQ(b.genus, a.genus);
+  EXPECT_EQ(b.boundary_loops, a.boundary_loops);
+  EXPECT_EQ(b.components, a.components);
+  const RemeshQuality& q = *r.report.remesh;
+  EXPECT_TRUE(q.meets_guarantees());
+  EXPECT_GT(q.orientation_agreement, 0.9);
+  EXPECT_EQ(q.output.genus, a.genus);
+  if (a.boundary_loops == 0) {
+    EXPECT_GT(signed_volume(out) * signed_volume(input), 0.0) << "orientation flipped";
+  }
+  EXPECT_GT(q.quality_min, 0.0);
+  EXPECT_GT(q.quality_mean, 0.6);
+}
+
+struct ShapeCase {
+  std::string shape;
+  std::size_t n;
+};
+
+class ShapeRemesh : public ::testing::TestWithParam<ShapeCase> {};
+
+TEST_P(ShapeRemesh, ClosedManifoldSameGenusOrientedLikeInput) {
+  const auto& [shape, n] = GetParam();
+  const TriangleMesh mesh = make_shape(shape);
+  const PipelineResult r = sample_mesh(mesh, remesh_options(n));
+  SCOPED_TRACE(shape + " N=" + std::to_string(n));
+  expect_guarantees(mesh, r);
+  EXPECT_EQ(topology_stats(*r.remesh).boundary_loops, 0u);
+  EXPECT_LT(r.report.remesh->hausdorff_percent, 3.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, ShapeRemesh,
+                         ::testing::Values(ShapeCase{"cube", 300}, ShapeCase{"cube", 5000},
+                                           ShapeCase{"torus", 300}, ShapeCase{"torus", 20000},
+                                           ShapeCase{"plate2", 400}, ShapeCase{"plate2", 4000},
+                                           ShapeCase{"plate5", 600}, ShapeCase{"plate5", 3000},
+                                           ShapeCase{"sphere", 300}, ShapeCase{"sphere", 5000}),
+                         [](const ::testing::TestParamInfo<ShapeCase>& c) {
+                           return c.param.shape + "_" + std::to_string(c.param.n);
+                         });
+
+TEST(Triangulation, EveryCubeEdgeIsAChainOfOutputEdges) {
+  const TriangleMesh cube = make_cube(1.0);
+  const PipelineResult r = sample_mesh(cube, remesh_options(600));
+  ASSERT_TRUE(r.remesh.has_value());
+  std::set<std::pair<Index, Index>> edges;
+  for (const auto& t : r.remesh->triangles)
+    for (int i = 0; i < 3; ++i) edges.insert(std::minmax(t[i], t[(i + 1) % 3]));
+  const auto& p = r.samples.positions;
+  int chains = 0;
+  // An edge of the cube: axis `a` free, the two other coordinates at +-0.5.
+  for (int a = 0; a < 3; ++a)
+    for (double s1 : {-0.5, 0.5})
+      for (double s2 : {-0.5, 0.5}) {
+        const int b = (a + 1) % 3, c = (a + 2) % 3;
+        std::vector<std::pair<double, Index>> on_edge;
+        for (std::size_t i = 0; i < p.size(); ++i)
+          if (std::abs(p[i][b] - s1) < 1e-9 && std::abs(p[i][c] - s2) < 1e-9)
+            on_edge.emplace_back(p[i][a], static_cast<Index>(i));
+        std::sort(on_edge.begin(), on_edge.end());
+        ASSERT_GE(on_edge.size(), 3u) << "too few samples on a cube edge";
+        EXPECT_NEAR(on_edge.front().first, -0.5, 1e-9) << "edge must start at a corner sample";
+        EXPECT_NEAR(on_edge.back().first, 0.5, 1e-9) << "edge must end at a corner sample";
+        bool chain = true;
+        for (std::size_t k = 0; k + 1 < on_edge.size(); ++k)
+          chain = chain && edges.count(std::minmax(on_edge[k].second, on_edge[k + 1].second));
+        EXPECT_TRUE(chain) << "cube edge axis " << a << " at (" << s1 << ", " << s2
+                           << ") is not a chain of output edges";
+        chains += chain ? 1 : 0;
+      }
+  EXPECT_EQ(chains, 12);
+  EXPECT_GE(r.report.triangulation->feature_edges, 12u * 3u);
+}
+
+TEST(Triangulation, OrientationFollowsAReversedInput) {
+  TriangleMesh torus = make_shape("torus");
+  for (auto& t : torus.triangles) std::swap(t[1], t[2]);
+  ASSERT_LT(signed_volume(torus), 0.0);
+  const PipelineResult r = sample_mesh(torus, remesh_options(800));
+  ASSERT_TRUE(r.remesh.has_value());
+  EXPECT_LT(signed_volume(*r.remesh), 0.0);
+  EXPECT_GT(r.report.remesh->orientation_agreement, 0.9);
+  EXPECT_EQ(independent_check(*r.remesh), "");
+}
+
+TEST(Triangulation, SameSeedSameRemesh) {
+  const TriangleMesh mesh = make_shape("plate2");
+  const PipelineResult a = sample_mesh(mesh, remesh_options(500, 7));
+  const PipelineResult b = sample_mesh(mesh, remesh_options(500, 7));
+  ASSERT_TRUE(a.remesh && b.remesh);
+  EXPECT_EQ(a.remesh->triangles, b.remesh->triangles);
+  EXPECT_EQ(a.remesh->positions, b.remesh->positions);
+}
+
+TEST(Triangulation, StageIsTimedAndReported) {
+  std::vector<std::string> stages;
+  PipelineOptions options = remesh_options(400);
+  options.on_stage = [&](std::string_view stage, double) { stages.emplace_back(stage); };
+  const PipelineResult r = sample_mesh(make_shape("sphere"), options);
+  EXPECT_NE(std::find(stages.begin(), stages.end(), "triangulate"), stages.end());
+  EXPECT_GT(r.report.timings.triangulate, 0.0);
+  PipelineOptions off = remesh_options(400);
+  off.triangulate = false;
+  const PipelineResult none = sample_mesh(make_shape("sphere"), off);
+  EXPECT_FALSE(none.remesh.has_value());
+  EXPECT_FALSE(none.report.remesh.has_value());
+  EXPECT_EQ(none.report.timings.triangulate, 0.0);
+}
+
+TEST(Triangulation, FarTooFewSamplesFailWithTheNeededCount) {
+  const TriangleMesh plate = make_shape("plate5");
+  try {
+    static_cast<void>(sample_mesh(plate, remesh_options(6)));
+    FAIL() << "a genus-5 plate cannot be triangulated with ~6 samples";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::Usage);
+    const std::string what = e.what();
+    EXPECT_NE(what.find("needs at least ~"), std::string::npos) << what;
+    EXPECT_NE(what.find("genus 5"), std::string::npos) << what;
+    EXPECT_NE(what.find("got 6"), std::string::npos) << what;
+  }
+}
+
+TEST(MeasureRemesh, IdenticalMeshHasZeroDistanceAndKnownQuality) {
+  const TriangleMesh cube = make_cube(1.0);
+  const RemeshQuality q = measure_remesh(cube, cube);
+  EXPECT_NEAR(q.hausdorff_percent, 0.0, 1e-9);
+  // Right isosceles triangles: Q = 2 sqrt(3) (1/2) / ((2 + sqrt 2) / 2 * sqrt 2).
+  const double expected = std::sqrt(3.0) / ((2.0 + std::sqrt(2.0)) / 2.0 * std::sqrt(2.0));
+  EXPECT_NEAR(q.quality_min, expected, 1e-12);
+  EXPECT_NEAR(q.quality_mean, expected, 1e-12);
+  EXPECT_NEAR(q.angle_min_deg, 45.0, 1e-9);
+  EXPECT_NEAR(q.angle_below_30_percent, 0.0, 1e-12);
+  EXPECT_EQ(q.output.genus, 0);
+  EXPECT_TRUE(q.meets_guarantees());
+  EXPECT_NEAR(q.orientation_agreement, 1.0, 1e-12);
+}
+
+TEST(MeasureRemesh, ScaledCubeGivesTheCornerDistance) {
+  const TriangleMesh cube = make_cube(1.0, 4);
+  const TriangleMesh big = make_cube(1.1, 4);
+  const RemeshQuality q = measure_remesh(cube, big);
+  // Farthest point of the big cube from the unit cube: a corner, (0.05, 0.05, 0.05) away.
+  const double corner = std::sqrt(3.0) * 0.05 / std::sqrt(3.0) * 100.0;
+  EXPECT_NEAR(q.hausdorff_to_input_percent, corner, 1e-9);
+  EXPECT_NEAR(q.hausdorff_to_remesh_percent, 0.05 / std::sqrt(3.0) * 100.0, 1e-9);
+  EXPECT_NEAR(q.hausdorff_percent, corner, 1e-9);
+}
+
+TEST(MeasureRemesh, DetectsDuplicateDegenerateAndFlippedTriangles) {
+  TriangleMesh cube = make_cube(1.0);
+  TriangleMesh dup = cube;
+  dup.triangles.push_back(dup.triangles.front());
+  EXPECT_EQ(measure_remesh(cube, dup).duplicate_triangles, 1u);
+  EXPECT_FALSE(measure_remesh(cube, dup).meets_guarantees());
+  TriangleMesh flipped = cube;
+  for (auto& t : flipped.triangles) std::swap(t[1], t[2]);
+  EXPECT_LT(measure_remesh(cube, flipped).orientation_agreement, 0.1);
+  EXPECT_FALSE(measure_remesh(cube, flipped).meets_guarantees());
+  TriangleMesh one_flipped = cube;
+  std::swap(one_flipped.triangles[0][1], one_flipped.triangles[0][2]);
+  EXPECT_GT(measure_remesh(cube, one_flipped).inconsistent_edges, 0u);
+  TriangleMesh degenerate = cube;
+  degenerate.positions.push_back(0.5 * (cube.positions[0] + cube.positions[1]));
+  degenerate.triangles.push_back({0, 1, static_cast<Index>(cube.positions.size())});
+  EXPECT_EQ(measure_remesh(cube, degenerate).degenerate_triangles, 1u);
+}
+
+// The real meshes.
+
+struct RealCase {
+  std::string file;
+  std::size_t n;
+  long genus;         // expected (checked against topology_stats of the repaired input)
+  std::size_t loops;  // boundary loops
+};
+
+class RealRemesh : public ::testing::TestWithParam<RealCase> {};
+
+TEST_P(RealRemesh, KeepsTopologyAndGuarantees) {
+  BLUENOISE_REQUIRE_SHARED_MESHES();
+  const auto& c = GetParam();
+  const auto path = shared_mesh(c.file);
+  ASSERT_TRUE(std::filesystem::exists(path)) << path;
+  const LoadedMesh loaded = read_mesh(path);
+  const TriangleMesh input = repair_mesh(loaded.mesh, c.file, {}).mesh;
+  const TopologyStats stats = topology_stats(input);
+  ASSERT_EQ(stats.genus, c.genus) << "the input's genus is not what the test expects";
+  ASSERT_EQ(stats.boundary_loops, c.loops);
+  const PipelineResult r = sample_file(path, remesh_options(c.n));
+  SCOPED_TRACE(c.file + " N=" + std::to_string(c.n));
+  expect_guarantees(input, r);
+  EXPECT_EQ(r.report.remesh->output.genus, c.genus);
+  EXPECT_EQ(r.report.remesh->output.boundary_loops, c.loops);
+  if (c.loops > 0) {
+    // Output boundary vertices are samples on the input's boundary.
+    std::map<std::pair<Index, Index>, int> use;
+    for (const auto& t : r.remesh->triangles)
+      for (int i = 0; i < 3; ++i) ++use[std::minmax(t[i], t[(i + 1) % 3])];
+    std::set<Index> boundary_vertices;
+    for (const auto& [e, k] : use)
+      if (k == 1) boundary_vertices.insert({e.first, e.second});
+    std::map<std::pair<Index, Index>, int> in_use;
+    for (const auto& t : input.triangles)
+      for (int i = 0; i < 3; ++i) ++in_use[std::minmax(t[i], t[(i + 1) % 3])];
+    std::vector<std::pair<Vec3, Vec3>> in_boundary;
+    for (const auto& [e, k] : in_use)
+      if (k == 1) in_boundary.emplace_back(input.positions[e.first], input.positions[e.second]);
+    const double tol = 1e-9 * bounding_box(input.positions).diagonal();
+    std::size_t off_boundary = 0;
+    for (Index v : boundary_vertices) {
+      const Vec3& q = r.remesh->positions[v];
+      double best = 1e300;
+      for (const auto& [a, b] : in_boundary) {
+        const double s = std::clamp((q - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+        best = std::min(best, (a + s * (b - a) - q).norm());
+      }
+      off_boundary += best > tol ? 1 : 0;
+    }
+    EXPECT_EQ(off_boundary, 0u) << "output boundary vertices off the input boundary";
+    EXPECT_GE(boundary_vertices.size(), 3u);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Shared, RealRemesh,
+    ::testing::Values(RealCase{"socket.off", 1000, 7, 0}, RealCase{"socket.off", 10000, 7, 0},
+                      RealCase{"rocker-arm.obj", 1000, 1, 0},
+                      RealCase{"rocker-arm.obj", 10000, 1, 0}, RealCase{"fandisk.obj", 1000, 0, 0},
+                      RealCase{"fandisk.obj", 10000, 0, 0}, RealCase{"eight.off", 1000, 2, 0},
+                      RealCase{"3holes.off", 1000, 3, 0}, RealCase{"camelhead.off", 1000, 0, 1},
+                      RealCase{"nefertiti.off", 1000, 0, 1}),
+    [](const ::testing::TestParamInfo<RealCase>& c) {
+      std::string name = c.param.file.substr(0, c.param.file.find('.'));
+      std::replace(name.begin(), name.end(), '-', '_');
+      return name + "_" + std::to_string(c.param.n);
+    });
+
+TEST(Triangulation, FandiskAtThousandKeepsItsCreases) {
+  BLUENOISE_REQUIRE_SHARED_MESHES();
+  const PipelineResult r = sample_file(shared_mesh("fandisk.obj"), remesh_options(1000));
+  ASSERT_TRUE(r.report.triangulation.has_value());
+  // Every output edge joining two crease samples along a crease is protected: there are at
+  // least as many as sharp samples (chains between corners).
+  EXPECT_GE(r.report.triangulation->feature_edges, r.report.sample_classes[1]);
+}
+
+}  // namespace
+}  // namespace bluenoise::testing
