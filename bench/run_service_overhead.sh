@@ -88,7 +88,7 @@ if command -v strace >/dev/null && ((strace_jobs > 0)); then
   python3 "$SVC_UTIL" submit "$run/spool" "$run/jobs"
   strace -f -c -o "$run/strace.txt" -e trace=fsync,fdatasync,rename,renameat2,mkdir,openat,statfs,getdents64,unlinkat,write,read \
     "$BN_BIN" serve --spool "$run/spool" --config "$run/config.json" --input-root "$BN_MESHES" \
-    --output-root "$run/out" 2>"$run/serve.log" &
+    --output-root "$run/out" "${SVC_ROOT_FLAG[@]}" 2>"$run/serve.log" &
   strace_pid=$!
   SVC_PID=""
   for ((i = 0; i < 50; i++)); do SVC_PID="$(pgrep -P "$strace_pid" || true)"; [[ -n "$SVC_PID" ]] && break; sleep 0.1; done

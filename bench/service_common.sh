@@ -26,13 +26,16 @@ svc_write_config() {
 EOF
 }
 
+# The service refuses to run as root unless told (--allow-root); benchmarks often run as root.
+SVC_ROOT_FLAG=(); [[ "$(id -u)" -eq 0 ]] && SVC_ROOT_FLAG=(--allow-root)
+
 # svc_start SPOOL CONFIG INPUT_ROOT OUTPUT_ROOT LOG: starts `bluenoise serve` in the background
 # (stderr, the JSON log, to LOG); sets SVC_PID and SVC_T0_NS (date +%s%N just before the start).
 svc_start() {
   local spool="$1" cfg="$2" in="$3" out="$4" log="$5"
   SVC_T0_NS=$(date +%s%N)
   "$BN_BIN" serve --spool "$spool" --config "$cfg" --input-root "$in" --output-root "$out" \
-    >"$log.stdout" 2>"$log" &
+    "${SVC_ROOT_FLAG[@]}" >"$log.stdout" 2>"$log" &
   SVC_PID=$!
   bench_say "serve started (pid $SVC_PID): spool $spool, config $(tr -d '\n' <"$cfg")"
 }

@@ -365,6 +365,16 @@ check "it logs start_failed naming the spool: $(head -c 300 "$run/unwritable.log
   grep -q '"start_failed".*"/spool"' "$run/unwritable.log"
 umount "$spool"
 
+echo "== the same image started as root (docker run --user 0) without --allow-root"
+mount_volume 0755 0
+root_status=0
+chroot "$rootfs" /usr/bin/env -i PATH="$image_path" "$binary_dest" serve --spool "$volume" \
+  2>"$run/root.log" || root_status=$?
+check "the service refuses to run as root: exit 64 (got $root_status)" [ "$root_status" -eq 64 ]
+check "it says why: $(head -c 300 "$run/root.log")" grep -q 'refusing to run as root' "$run/root.log"
+check "it created nothing in the spool" eval '[ -z "$(ls -A "$spool")" ]'
+umount "$spool"
+
 finished=1
 echo "container-test: $((SECONDS - started)) s; logs in $run/"
 echo "$passed passed, $failed failed"

@@ -31,7 +31,9 @@ for job in config/demo/*.json; do
 done
 jobs=$(ls config/demo/*.json | wc -l)
 
-"$bin" serve --spool "$demo/spool" --config "$demo/service.json" 2> "$demo/service.log" &
+# The service refuses to run as root unless told; the quick start runs as root.
+root_flag=(); [ "$(id -u)" -eq 0 ] && root_flag=(--allow-root)
+"$bin" serve --spool "$demo/spool" --config "$demo/service.json" "${root_flag[@]}" 2> "$demo/service.log" &
 pid=$!
 trap 'kill -TERM $pid 2>/dev/null || true' EXIT
 settled() { ls "$demo/spool/done" "$demo/spool/failed" "$demo/spool/rejected" 2>/dev/null | grep -c '\.json$' || true; }

@@ -74,6 +74,14 @@ std::string tail_lines(const std::string& text, std::size_t lines) {
   return text.substr(begin);
 }
 
+std::vector<std::string> serve_command(const std::filesystem::path& spool,
+                                       const std::filesystem::path& config) {
+  std::vector<std::string> args = {
+      bluenoise_binary().string(), "serve", "--spool", spool.string(), "--config", config.string()};
+  if (::geteuid() == 0) args.emplace_back("--allow-root");
+  return args;
+}
+
 bool has_event(const std::vector<nlohmann::json>& events, const std::string& event,
                const std::string& job) {
   for (const nlohmann::json& e : events) {
@@ -207,9 +215,7 @@ void ServiceHarness::submit(const nlohmann::json& job) {
 void ServiceHarness::start(const std::vector<std::string>& extra_args) {
   ASSERT_LT(pid_, 0) << "the harness runs one service at a time";
   write_bytes(config_path(), config_.dump(2) + "\n");
-  std::vector<std::string> args = {
-      bluenoise_binary().string(), "serve", "--spool", spool_.string(), "--config",
-      config_path().string()};
+  std::vector<std::string> args = serve_command(spool_, config_path());
   args.insert(args.end(), extra_args.begin(), extra_args.end());
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
@@ -365,12 +371,7 @@ ServiceProcess::~ServiceProcess() {
 
 void ServiceProcess::start(const std::vector<std::string>& extra_args) {
   ASSERT_TRUE(pid_ < 0 || exit_code_) << "this ServiceProcess is already running";
-  std::vector<std::string> args = {bluenoise_binary().string(),
-                                   "serve",
-                                   "--spool",
-                                   spool_.string(),
-                                   "--config",
-                                   config_.string()};
+  std::vector<std::string> args = serve_command(spool_, config_);
   args.insert(args.end(), extra_args.begin(), extra_args.end());
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());

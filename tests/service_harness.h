@@ -42,6 +42,10 @@ nlohmann::json read_json(const std::filesystem::path& p);
 /// values, so callers can report them.
 std::vector<nlohmann::json> parse_json_lines(const std::string& text);
 
+/// argv of `bluenoise serve --spool SPOOL --config CONFIG`, plus --allow-root when the tests
+/// run as root (the service refuses root otherwise).
+std::vector<std::string> serve_command(const std::filesystem::path& spool,
+                                       const std::filesystem::path& config);
 /// The child side of a fork() that runs a service for a test: dies with the parent, default
 /// signal handling, stdin/stdout to /dev/null, stderr appended to `log`, then execv(argv) (or
 /// execve(argv, envp) when envp is given). Only async-signal-safe calls.

@@ -67,9 +67,7 @@ Strings child_environment(const std::string& crash_at) {
 class ServeProcess {
  public:
   ServeProcess(const ServiceHarness& h, const std::string& crash_at) {
-    std::vector<std::string> args = {
-        bluenoise_binary().string(), "serve",    "--spool",
-        h.spool().string(),          "--config", h.config_path().string()};
+    std::vector<std::string> args = serve_command(h.spool(), h.config_path());
     Strings env = child_environment(crash_at);
     std::vector<char*> argv, envp;
     for (std::string& a : args) argv.push_back(a.data());
@@ -405,8 +403,7 @@ TEST(CrashRecovery, PoisonJobFailsAfterMaxAttemptsAndInnocentJobsSucceed) {
   names.push_back("poison.json");
   json config = h.config();
   config["max_attempts"] = kMaxAttempts;
-  // One job at a time: with two, an innocent job in flight when the poison job kills the
-  // worker is charged a crashed attempt too, and could be failed as poison along with it.
+  // One job at a time, so no innocent job is ever charged (the next test has two slots).
   config["max_concurrent_jobs"] = 1;
   write_config(h, config);
 
@@ -452,6 +449,49 @@ TEST(CrashRecovery, PoisonJobFailsAfterMaxAttemptsAndInnocentJobsSucceed) {
     if (n == "poison.json") continue;
     EXPECT_EQ(h.result(n).value("attempt", 0), 1) << n;
   }
+}
+
+// Two slots: the innocent job is in flight beside the poison job when the worker dies, so its
+// attempt is charged too. With max_attempts 2 it would fail as poison at the second crash if
+// it ran beside the poison job again; suspects run alone, so only the poison job is charged.
+TEST(CrashRecovery, SuspectsRunAloneSoAnInnocentJobBesideThePoisonJobIsNotFailed) {
+  constexpr int kMaxAttempts = 2;
+  ServiceHarness h("crash-poison-beside");
+  h.generate_mesh("sphere", "sphere.ply");
+  h.submit(make_job("innocent", "sphere.ply", 3000, 5));  // runs long beside the poison job
+  if (!fs::exists(h.input_root() / "cube.ply")) h.generate_mesh("cube", "cube.ply");
+  h.submit(make_job("poison", "cube.ply", kSamples, 7));
+  const Strings names = {"innocent.json", "poison.json"};
+  json config = h.config();
+  config["max_attempts"] = kMaxAttempts;
+  config["max_concurrent_jobs"] = 2;
+  write_config(h, config);
+
+  int crashes = 0;
+  for (int run = 0; run < 2 * kMaxAttempts + 2 && !all_terminal(h, names); ++run) {
+    ServeProcess serve(h, "run_job@poison.json");
+    if (wait_terminal_or_exit(h, serve, names, 120.0)) {
+      stop_gracefully(h, serve);
+      break;
+    }
+    ASSERT_EQ(serve.wait_exit(1.0), kCrashExitCode) << h.spool_summary() << h.log_tail();
+    ++crashes;
+  }
+  ASSERT_TRUE(all_terminal(h, names)) << h.spool_summary() << h.log_tail();
+  EXPECT_EQ(crashes, kMaxAttempts) << "each run of poison.json kills the worker";
+  EXPECT_EQ(h.result("poison.json")["error"].value("code", ""), "poison");
+  const json innocent = h.result("innocent.json");
+  EXPECT_EQ(innocent.value("status", ""), "succeeded") << innocent.dump(2);
+  // Charged once (it was in flight at the first crash), then run alone: attempt 2.
+  EXPECT_EQ(innocent.value("attempt", 0), 2) << innocent.dump(2);
+  EXPECT_TRUE(h.log_has("job_runs_alone", "innocent.json") ||
+              h.log_has("job_runs_alone", "poison.json"))
+      << h.log_tail();
+  Consistency allow;
+  allow.folders = {{"poison.json", "failed"}};
+  allow.kept_work = {"poison.json"};
+  allow.schema = true;
+  expect_consistent(h, names, allow);
 }
 
 // ---------------------------------------------------------------------------------------------

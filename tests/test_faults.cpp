@@ -15,6 +15,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -374,10 +375,7 @@ class ExtraService {
   std::optional<int> exit_code_;
 };
 
-Strings serve_argv(const ServiceHarness& h) {
-  return {bluenoise_binary().string(), "serve",    "--spool",
-          h.spool().string(),          "--config", h.config_path().string()};
-}
+Strings serve_argv(const ServiceHarness& h) { return serve_command(h.spool(), h.config_path()); }
 
 // A full spool at claim time (claim.json cannot be written) defers the job without counting
 // an attempt, and the service keeps running (SPEC 5: disk full is transient).
@@ -827,6 +825,48 @@ TEST(MeshFaults, AMeshReplacedBetweenJobsIsReadAsItIsWhenEachJobRuns) {
     EXPECT_EQ(r["error"].value("code", ""), code) << name << ": " << r.dump();
     EXPECT_NE(r["error"].value("message", "").find("swap.off"), std::string::npos) << r.dump();
   }
+  EXPECT_TRUE(h.alive());
+  EXPECT_EQ(h.stop(SIGTERM), 0);
+}
+
+// A mesh rewritten in place (same bytes, so every copy that is read whole is the good mesh)
+// while jobs read it: a read that overlaps a write is deferred as input_changed, and the job
+// succeeds with the right samples once the writer stops. Never a torn mesh sampled.
+TEST(MeshFaults, AMeshWrittenInPlaceWhileBeingReadIsDeferredAndRetriedNeverTorn) {
+  ServiceHarness h("faults-mesh-busy");
+  h.generate_mesh("cube", "cube.obj");
+  // 24 MiB of comment after the cube, so one read of it spans several timestamp ticks.
+  const std::string mesh =
+      read_file(h.input_root() / "cube.obj") + "# " + std::string(24u << 20, 'x') + "\n";
+  write_bytes(h.input_root() / "busy.obj", mesh);
+  const std::string reference = reference_samples(h, "busy.obj", 200, 4);
+  h.config()["backoff_initial_s"] = 0.2;
+  h.config()["backoff_max_s"] = 0.2;
+  h.start();
+  ASSERT_TRUE(wait_until_serving(h));
+
+  const int fd = ::open((h.input_root() / "busy.obj").c_str(), O_WRONLY | O_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  std::atomic<bool> stop{false};
+  std::thread writer([&] {
+    while (!stop.load()) {
+      [[maybe_unused]] const ssize_t w = ::pwrite(fd, mesh.data(), 1, 0);  // the same byte
+    }
+  });
+  h.submit(make_job("busy", "busy.obj", 200, 4));
+  const bool deferred = poll_until([&] { return h.log_has("job_deferred", "busy.json"); }, 30.0);
+  stop = true;
+  writer.join();
+  ::close(fd);
+  ASSERT_TRUE(deferred) << "no read overlapped the writer in 30 s:\n" << h.log_tail();
+  ASSERT_TRUE(h.wait_for_terminal({"busy.json"}, 60)) << h.spool_summary();
+  bool input_changed = false;
+  for (const json& e : events_of(h, "job_deferred", "busy.json"))
+    if (e.value("code", "") == "input_changed" &&
+        e.value("message", "").find("busy.obj") != std::string::npos)
+      input_changed = true;
+  EXPECT_TRUE(input_changed) << h.log_tail();
+  expect_succeeded_with(h, "busy", reference);
   EXPECT_TRUE(h.alive());
   EXPECT_EQ(h.stop(SIGTERM), 0);
 }

@@ -561,6 +561,45 @@ TEST_F(PosixOnly, DiskFullIsTemporaryAndLeavesNoTempFile) {
   EXPECT_EQ(WEXITSTATUS(status), 0) << "failed check number " << WEXITSTATUS(status);
 }
 
+// A file written in place while it is read gives a torn copy; read() must notice (size or
+// times changed) and say Temporary, naming the file, rather than return it.
+TEST_F(PosixOnly, ReadOfAFileWrittenInPlaceMeanwhileThrowsTemporary) {
+  const std::string file = path("busy.off");
+  const std::string content(32u << 20, 'x');
+  ASSERT_TRUE(fs().write_atomic(file, content, false));
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  std::atomic<bool> stop{false};
+  std::atomic<long> writes{0};
+  // Rewrites the same byte (so the content stays what it was) as fast as it can.
+  std::thread writer([&] {
+    while (!stop.load()) {
+      if (::pwrite(fd, "x", 1, 0) == 1) writes.fetch_add(1);
+    }
+  });
+  while (writes.load() == 0) std::this_thread::yield();
+  int torn = 0;
+  std::string message;
+  for (int i = 0; i < 20 && torn == 0; ++i) {
+    try {
+      const std::string copy = fs().read(file, SIZE_MAX);
+      EXPECT_EQ(copy.size(), content.size());
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::Temporary) << e.what();
+      message = e.what();
+      ++torn;
+    }
+  }
+  stop = true;
+  writer.join();
+  ::close(fd);
+  EXPECT_EQ(torn, 1) << "20 reads of 32 MiB during " << writes.load()
+                     << " in-place writes were all taken as stable";
+  EXPECT_NE(message.find("busy.off"), std::string::npos) << message;
+  EXPECT_NE(message.find("changed while it was being read"), std::string::npos) << message;
+  EXPECT_EQ(fs().read(file, SIZE_MAX), content) << "once the writer stops, the file reads whole";
+}
+
 TEST_F(PosixOnly, FreeBytesMatchesStatvfsAndMissingDirThrows) {
   EXPECT_GT(fs().free_bytes(path("")), 0U);
   EXPECT_THROW((void)fs().free_bytes(path("missing")), Error);

@@ -232,6 +232,42 @@ TEST_F(SchedulerTest, JobThatCrashedTheWorkerMaxAttemptsTimesIsPoison) {
   EXPECT_EQ(s->counters().poisoned, 1u);
 }
 
+// A suspect (crashed attempts, fewer than max_attempts) waits until nothing is in flight, then
+// runs alone; the jobs queued behind it wait for it.
+TEST_F(SchedulerTest, ASuspectRunsAloneAndTheQueueBehindItWaits) {
+  config.max_attempts = 3;
+  fs.make_dirs("spool/work/b-suspect.json/attempt-1");
+  for (const char* id : {"a", "b-suspect", "c"}) submit(std::string(id) + ".json", job_json(id));
+  auto s = make_scheduler("one");
+  s->start();
+  const auto names = [](const std::vector<Claim>& claims) {
+    std::vector<std::string> out;
+    for (const Claim& c : claims) out.push_back(c.name);
+    return out;
+  };
+  const auto finish = [&](const std::vector<Claim>& claims) {
+    for (const Claim& c : claims) s->complete(c, s->run(c, {}));
+  };
+  const std::vector<Claim> first = s->claim(3);
+  EXPECT_EQ(names(first), std::vector<std::string>{"a.json"}) << "the suspect is held back";
+  EXPECT_FALSE(s->has_pending()) << "nothing is claimable while a.json is in flight";
+  EXPECT_TRUE(s->claim(3).empty());
+  finish(first);
+  ASSERT_TRUE(s->has_pending());
+  const std::vector<Claim> second = s->claim(3);
+  EXPECT_EQ(names(second), std::vector<std::string>{"b-suspect.json"}) << "alone";
+  ASSERT_EQ(second.size(), 1u);
+  EXPECT_EQ(second[0].attempt, 2);
+  EXPECT_FALSE(s->has_pending()) << "nothing is claimed beside a suspect";
+  EXPECT_TRUE(s->claim(3).empty());
+  finish(second);
+  const std::vector<Claim> third = s->claim(3);
+  EXPECT_EQ(names(third), std::vector<std::string>{"c.json"});
+  finish(third);
+  for (const char* name : {"a.json", "b-suspect.json", "c.json"})
+    EXPECT_EQ(states_of(name), std::vector<std::string>{"done"}) << name;
+}
+
 TEST_F(SchedulerTest, CrashedInstancesClaimIsRecoveredAndCountedAsAnAttempt) {
   submit("j.json", job_json("j"));
   {

@@ -612,6 +612,21 @@ TEST(Service, HealthcheckFollowsTheServiceState) {
   EXPECT_EQ(run_bluenoise("healthcheck --spool " + quoted(empty)).exit_code, 1);
 }
 
+// SPEC 5 / issue 6: a root service would write outputs as root; it needs --allow-root.
+TEST(Service, RefusesToRunAsRootWithoutAllowRoot) {
+  if (::geteuid() != 0)
+    GTEST_SKIP() << "needs effective UID 0 (the non-root start is covered by every other test "
+                    "and by scripts/container-test.sh)";
+  const fs::path root = fresh_temp_dir("service-root");
+  const fs::path spool = root / "spool";
+  const CommandResult r = run_bluenoise("serve --spool " + quoted(spool), 30);
+  EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("refusing to run as root"), std::string::npos) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("--allow-root"), std::string::npos) << r.stderr_text;
+  EXPECT_FALSE(entry_exists(spool)) << "nothing is created before the refusal";
+  fs::remove_all(root);
+}
+
 TEST(Service, PollModeFindsJobsDroppedAfterStart) {
   ServiceHarness h("service-poll");
   h.generate_mesh("cube", "cube.ply");

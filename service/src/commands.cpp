@@ -178,6 +178,8 @@ int run_command_line(int argc, char** argv) {
   serve_cmd->add_option("--spool", serve_options.spool, "Spool directory (SPEC 5)")->required();
   serve_flags.add_to(*serve_cmd);
   serve_cmd->add_flag("--poll", serve_options.poll, "Discover jobs by rescanning, not inotify");
+  serve_cmd->add_flag("--allow-root", serve_options.allow_root,
+                      "Run even as root (refused by default)");
 
   ServiceFlags run_one_flags;
   service::RunOneOptions run_one_options;

@@ -15,7 +15,7 @@ struct FailureInfo {
 };
 
 // The one table (documented in config/README.md; result codes in config/result.schema.json).
-constexpr std::array<FailureInfo, 10> kFailures = {{
+constexpr std::array<FailureInfo, 11> kFailures = {{
     {FailureKind::NotAJob, "not_a_job", 65, false, Disposition::Rejected},
     {FailureKind::BadJob, "bad_job", 65, false, Disposition::Failed},
     {FailureKind::BadMesh, "bad_mesh", 65, false, Disposition::Failed},
@@ -23,6 +23,7 @@ constexpr std::array<FailureInfo, 10> kFailures = {{
     {FailureKind::CannotCreateOutput, "cannot_create_output", 73, false, Disposition::Failed},
     {FailureKind::Io, "io_error", 74, true, Disposition::Deferred},
     {FailureKind::DiskFull, "disk_full", 75, true, Disposition::Deferred},
+    {FailureKind::InputChanged, "input_changed", 75, true, Disposition::Deferred},
     {FailureKind::Timeout, "timeout", 75, false, Disposition::Failed},
     {FailureKind::Poison, "poison", 70, false, Disposition::Failed},
     {FailureKind::Internal, "internal", 70, false, Disposition::Failed},

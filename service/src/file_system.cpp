@@ -369,6 +369,18 @@ std::string PosixFileSystem::read(const std::string& path, std::size_t max_bytes
     used += static_cast<std::size_t>(n);
   }
   if (used > max_bytes) throw too_large();
+  // A file rewritten in place while it was read gives a torn copy that may even parse. Renames
+  // never tear (the open file keeps the old inode); in-place writes change size or times.
+  struct stat after {};
+  if (::fstat(fd.get(), &after) != 0) fail(errno, "inspect", path);
+  if (after.st_size != st.st_size || static_cast<std::size_t>(after.st_size) != used ||
+      after.st_mtim.tv_sec != st.st_mtim.tv_sec || after.st_mtim.tv_nsec != st.st_mtim.tv_nsec ||
+      after.st_ctim.tv_sec != st.st_ctim.tv_sec || after.st_ctim.tv_nsec != st.st_ctim.tv_nsec) {
+    throw Error(ErrorCode::Temporary,
+                quoted(path) +
+                    " changed while it was being read (written in place?); write it "
+                    "elsewhere and rename it into place");
+  }
   data.resize(used);
   return data;
 }

@@ -218,6 +218,7 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
       bytes = fs.read(job_path, config.job.json.max_bytes);
     } catch (const Error& e) {
       if (e.code() == ErrorCode::InvalidInput) throw JobError(FailureKind::NotAJob, e.what());
+      if (e.code() == ErrorCode::Temporary) throw JobError(FailureKind::InputChanged, e.what());
       throw;
     }
     const JobSpec job = parse_job(bytes, file_name, config.job);
@@ -245,6 +246,8 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
     } catch (const Error& e) {
       if (e.code() == ErrorCode::InvalidInput)
         throw JobError(FailureKind::BadMesh, file_name + ": input.mesh: " + e.what());
+      if (e.code() == ErrorCode::Temporary)  // FileSystem::read: changed while being read
+        throw JobError(FailureKind::InputChanged, file_name + ": input.mesh: " + e.what());
       throw;
     }
     Stopwatch load_clock;

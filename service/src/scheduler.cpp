@@ -148,21 +148,42 @@ void Scheduler::notice(const std::string& name) {
 }
 
 bool Scheduler::has_pending() const {
+  bool busy = false;
   {
     std::scoped_lock lock(mutex_);
     if (clock_.now() < claims_paused_until_) return false;
+    if (!solo_.empty()) return false;  // a suspect runs alone
+    busy = !in_flight_.empty();
   }
   std::scoped_lock lock(pending_mutex_);
+  if (held_suspect_) return !busy;  // it waits for the jobs in flight, and the queue behind it
   return !pending_.empty();
 }
 
 std::optional<std::string> Scheduler::next_pending() {
   std::scoped_lock lock(pending_mutex_);
+  if (held_suspect_) {
+    std::string name = std::move(*held_suspect_);
+    held_suspect_.reset();
+    pending_set_.erase(name);
+    return name;
+  }
   if (pending_.empty()) return std::nullopt;
   std::string name = std::move(pending_.front());
   pending_.pop_front();
   pending_set_.erase(name);
   return name;
+}
+
+void Scheduler::hold_suspect(const std::string& name) {
+  std::scoped_lock lock(pending_mutex_);
+  held_suspect_ = name;
+  pending_set_.insert(name);
+}
+
+void Scheduler::erase_in_flight(const std::string& name) {
+  in_flight_.erase(name);
+  if (solo_ == name) solo_.clear();
 }
 
 std::vector<Claim> Scheduler::claim(std::size_t capacity) {
@@ -177,6 +198,21 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
       const std::string inbox_path = join(spool_.inbox(), name);
       const EntryKind kind = fs_.kind(inbox_path);
       if (kind == EntryKind::Missing || kind == EntryKind::Directory) continue;
+      // A job with crashed attempts may be what killed the worker, or it may only have been in
+      // flight beside the job that did: it runs alone, so only the culprit is charged again.
+      const int crashed_before = spool_.attempts(name).crashed;
+      const bool suspect = crashed_before > 0 && crashed_before < config_.max_attempts;
+      if (suspect) {
+        bool busy = false;
+        {
+          std::scoped_lock lock(mutex_);
+          busy = !in_flight_.empty();
+        }
+        if (busy) {
+          hold_suspect(name);
+          break;
+        }
+      }
       if (!spool_.claim(instance(), name)) continue;  // another instance was faster
       // The mtime after the rename (which keeps it): before it, another instance may take it.
       std::optional<double> enqueued;
@@ -242,8 +278,13 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
       {
         std::scoped_lock lock(mutex_);
         in_flight_[name] = c;
+        if (suspect) solo_ = name;
       }
       claims.push_back(std::move(c));
+      if (suspect) {
+        log_.info("job_runs_alone", {{"job", name}, {"crashed_attempts", attempts.crashed}});
+        break;
+      }
     } catch (const Error& e) {
       // The spool refused a step of the claim (full, or an I/O error): give the job back and
       // pause claiming, rather than dying with the jobs that run beside it.
@@ -264,7 +305,7 @@ void Scheduler::hand_back(const std::string& name, int attempt, const Error& err
                              {"retry_in_s", backoff}});
   {
     std::scoped_lock lock(mutex_);
-    in_flight_.erase(name);
+    erase_in_flight(name);
     stranded_[name] = attempt;
     claims_paused_until_ = clock_.now() + backoff;
   }
@@ -336,7 +377,7 @@ void Scheduler::complete(const Claim& claim, const JobRun& run) {
       std::scoped_lock lock(mutex_);
       ++counters_.deferred;
       next_deferred_ = std::min(next_deferred_, due);
-      in_flight_.erase(claim.name);
+      erase_in_flight(claim.name);
       return;
     }
     commit_terminal(claim.name, run);
@@ -354,7 +395,7 @@ void Scheduler::complete(const Claim& claim, const JobRun& run) {
     }
   }
   std::scoped_lock lock(mutex_);
-  in_flight_.erase(claim.name);
+  erase_in_flight(claim.name);
 }
 
 void Scheduler::commit_terminal(const std::string& name, const JobRun& run) {
@@ -423,7 +464,7 @@ void Scheduler::release(const Claim& claim) {
   log_.info("job_released", {{"job", claim.name}, {"attempt", claim.attempt}});
   std::scoped_lock lock(mutex_);
   ++counters_.released;
-  in_flight_.erase(claim.name);
+  erase_in_flight(claim.name);
 }
 
 JobRun Scheduler::timed_out(const Claim& claim, double timeout_s) const {

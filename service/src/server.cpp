@@ -112,6 +112,13 @@ void keep_freed_memory() {
 int serve(const ServeOptions& options) {
   const ServiceConfig& config = options.config;
   EventLog log(parse_log_format(config.log_format), config.log_level);
+  if (geteuid() == 0 && !options.allow_root) {
+    log.error("start_failed", {{"spool", options.spool},
+                               {"message",
+                                "refusing to run as root (effective UID 0): run as an unprivileged "
+                                "user, or pass --allow-root"}});
+    return static_cast<int>(ErrorCode::Usage);
+  }
 
   // SIGTERM/SIGINT are taken through a signalfd; block them before any thread starts.
   sigset_t signals;

@@ -39,7 +39,8 @@ class FileSystem {
   virtual void make_dirs(const std::string& dir) = 0;
 
   /// Reads a regular file without following a symlink in its last component. Throws
-  /// InvalidInput if it is larger than max_bytes or not a regular file.
+  /// InvalidInput if it is larger than max_bytes or not a regular file, Temporary if it changed
+  /// (size, mtime or ctime) while it was being read.
   [[nodiscard]] virtual std::string read(const std::string& path, std::size_t max_bytes) = 0;
 
   /// Durable atomic publication: writes a temp file in the destination directory, fsyncs it,

@@ -67,7 +67,9 @@ class Scheduler {
 
   /// Claims up to `capacity` runnable jobs. Entries that are not jobs (bad names, symlinks,
   /// special files), jobs whose result is already committed, and poison jobs are settled here
-  /// and not returned.
+  /// and not returned. A suspect (a job with crashed attempts, fewer than max_attempts) runs
+  /// alone: it is claimed only when nothing is in flight, and nothing else is claimed until it
+  /// ends; so a job that was merely in flight beside a poison job is not charged again.
   [[nodiscard]] std::vector<Claim> claim(std::size_t capacity);
 
   /// Runs a claimed job (parse, validate, sample, write outputs). Thread-safe.
@@ -107,6 +109,10 @@ class Scheduler {
   void hand_back(const std::string& name, int attempt, const Error& error, std::string_view step);
   void retry_stranded();
   [[nodiscard]] std::optional<std::string> next_pending();
+  /// Keeps a suspect (a job with crashed attempts) first in line until nothing is in flight.
+  void hold_suspect(const std::string& name);
+  /// Removes a claim from in_flight_ (and ends a solo run); the caller holds mutex_.
+  void erase_in_flight(const std::string& name);
   void record_stage(std::string_view stage, double ms);
   [[nodiscard]] nlohmann::json in_flight_json() const;
   [[nodiscard]] std::string metrics_text(const nlohmann::json& counts, bool disk_low) const;
@@ -123,6 +129,7 @@ class Scheduler {
   mutable std::mutex pending_mutex_;  // roll_forward() may notice() from a worker thread
   std::deque<std::string> pending_;
   std::unordered_set<std::string> pending_set_;
+  std::optional<std::string> held_suspect_;  // claimed next, once nothing is in flight
 
   double next_rescan_ = 0.0, next_recovery_ = 0.0, next_heartbeat_ = 0.0;
   double next_deferred_ = 0.0;
@@ -130,6 +137,7 @@ class Scheduler {
   mutable std::mutex mutex_;  // guards the members below
   SchedulerCounters counters_;
   std::map<std::string, Claim> in_flight_;
+  std::string solo_;  // a suspect in flight: nothing else is claimed until it ends
   // Claims that could not be handed back (a full or failing spool): job file name -> attempt
   // folder to drop (0: none). retry_stranded() tries again from maintain().
   std::map<std::string, int> stranded_;

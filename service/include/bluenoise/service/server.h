@@ -17,10 +17,14 @@ struct ServeOptions {
   std::string spool;
   ServiceConfig config;
   bool poll = false;  ///< no inotify: discovery by rescans every min(rescan_interval_s, 1 s)
+  /// Run even with effective UID 0. Off by default: a root service would write job outputs as
+  /// root and a path-confinement bug would reach the whole machine.
+  bool allow_root = false;
 };
 
 /// Runs until SIGTERM/SIGINT; returns the exit code (0 after a clean drain; 73 if the spool
-/// cannot be created or written, 64 for a bad setting).
+/// cannot be created or written, 64 for a bad setting or when started as root without
+/// allow_root).
 [[nodiscard]] int serve(const ServeOptions& options);
 
 /// `bluenoise healthcheck`: 0 if status.json says an instance is running, its heartbeat is
