@@ -1192,25 +1192,25 @@ void write_samples_ply(const std::filesystem::path& path, const SampleSet& sampl
   write_whole_file(path, samples_ply_bytes(samples, encoding));
 }
 
-void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh,
-                const SampleSet* samples, PlyEncoding encoding) {
+std::string mesh_file_bytes(const std::filesystem::path& path, const TriangleMesh& mesh,
+                            const SampleSet* samples, PlyEncoding encoding) {
   if (samples != nullptr) {
     check_samples(*samples);
     if (samples->size() != mesh.positions.size())
       throw Error(ErrorCode::Internal, "write_mesh: the sample set and the mesh differ in size");
   }
   const std::string ext = lower_extension(path.string());
-  if (ext == ".ply") {
-    write_whole_file(path, mesh_ply_bytes(mesh, samples, encoding));
-  } else if (ext == ".obj") {
-    write_whole_file(path, mesh_obj_bytes(mesh));
-  } else if (ext == ".off") {
-    write_whole_file(path, mesh_off_bytes(mesh));
-  } else {
-    throw Error(ErrorCode::CannotCreateOutput, "cannot write '" + path.string() +
-                                                   "': unsupported mesh extension '" + ext +
-                                                   "' (use .ply, .obj or .off)");
-  }
+  if (ext == ".ply") return mesh_ply_bytes(mesh, samples, encoding);
+  if (ext == ".obj") return mesh_obj_bytes(mesh);
+  if (ext == ".off") return mesh_off_bytes(mesh);
+  throw Error(ErrorCode::CannotCreateOutput, "cannot write '" + path.string() +
+                                                 "': unsupported mesh extension '" + ext +
+                                                 "' (use .ply, .obj or .off)");
+}
+
+void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh,
+                const SampleSet* samples, PlyEncoding encoding) {
+  write_whole_file(path, mesh_file_bytes(path, mesh, samples, encoding));
 }
 
 }  // namespace bluenoise

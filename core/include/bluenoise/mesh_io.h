@@ -45,5 +45,11 @@ void write_samples_ply(const std::filesystem::path& path, const SampleSet& sampl
 void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh,
                 const SampleSet* samples = nullptr,
                 PlyEncoding encoding = PlyEncoding::BinaryLittleEndian);
+/// The bytes write_mesh() would write to `path` (the format is chosen by its extension).
+/// Throws Error(CannotCreateOutput) for an extension that is not .ply, .obj or .off.
+[[nodiscard]] std::string mesh_file_bytes(const std::filesystem::path& path,
+                                          const TriangleMesh& mesh,
+                                          const SampleSet* samples = nullptr,
+                                          PlyEncoding encoding = PlyEncoding::BinaryLittleEndian);
 
 }  // namespace bluenoise
