@@ -499,7 +499,7 @@ TEST(CrashRecovery, SuspectsRunAloneSoAnInnocentJobBesideThePoisonJobIsNotFailed
 
 std::size_t soak_job_count() {
   const char* value = std::getenv("BLUENOISE_SOAK_JOBS");
-  if (value == nullptr || *value == '\0') return 300;
+  if (value == nullptr || *value == '\0') return kThreadSanitizer ? 40 : 300;
   return static_cast<std::size_t>(std::strtoul(value, nullptr, 10));
 }
 
@@ -518,7 +518,7 @@ TEST(CrashRecovery, KillNineSoakLosesAndDuplicatesNothing) {
 
   std::mt19937 rng(20261216);
   std::uniform_int_distribution<int> delay_ms(50, 400);
-  constexpr double kTotalTimeout = 240.0;
+  constexpr double kTotalTimeout = kThreadSanitizer ? 480.0 : 240.0;
   const auto start = Clock::now();
   int kills = 0;
   bool done = false;

@@ -494,12 +494,7 @@ TEST(DiskFull, SpoolBelowMinFreeBytesDefersJobs) {
 constexpr const char* kFiuRun = "/usr/bin/fiu-run";
 constexpr const char* kFiuPosixPreload = "/usr/lib/fiu/fiu_posix_preload.so";
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr bool kSanitized = true;  // fiu-run's LD_PRELOAD wrappers and ASan's cannot be combined
-#else
-constexpr bool kSanitized = false;
-#endif
-
+// fiu-run's LD_PRELOAD wrappers and the sanitizers' interceptors cannot be combined.
 #define REQUIRE_LIBFIU()                                                                 \
   do {                                                                                   \
     if (kSanitized)                                                                      \

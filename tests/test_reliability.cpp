@@ -25,6 +25,7 @@
 
 #include "cli_runner.h"
 #include "service_harness.h"
+#include "test_support.h"
 
 namespace bluenoise::testing {
 namespace {
@@ -34,14 +35,6 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 using Strings = std::vector<std::string>;
 using Files = std::vector<std::pair<std::string, std::string>>;
-
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-// Sanitizer builds run the service several times slower: fewer jobs, longer limits.
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
-constexpr double kSlowdown = kSanitized ? 4.0 : 1.0;
 
 /// A positive count from the environment, else `fallback`.
 std::size_t env_count(const char* name, std::size_t fallback) {
@@ -233,9 +226,12 @@ fs::path fast_tmpdir() {
 
 // ---- Item 6: inotify overflow ----
 
-/// 20,000 jobs on tmpfs; on a disk, where they would take minutes, 2,000.
+/// 20,000 jobs on tmpfs; on a disk, where they would take minutes, 2,000; under TSan 1,000 (the
+/// overflow test then queues ignored events first, so the queue still overflows).
 std::size_t flood_size(const fs::path& tmpdir) {
-  return env_count("BLUENOISE_INOTIFY_JOBS", is_fast(tmpdir) ? 20000 : 2000);
+  return env_count("BLUENOISE_INOTIFY_JOBS", kThreadSanitizer  ? 1000
+                                             : is_fast(tmpdir) ? 20000
+                                                               : 2000);
 }
 
 /// Queues `n` inotify events the service ignores: IN_CLOSE_WRITE on two dot-files in inbox/
@@ -486,9 +482,12 @@ std::map<std::string, std::size_t> expect_one_terminal_event_per_job(
   return per_instance;
 }
 
-/// 2,000 jobs on tmpfs; on a disk 600 (about 20 s there); 300 in sanitizer builds.
+/// 2,000 jobs on tmpfs; on a disk 600 (about 20 s there); 300 under ASan, 150 under TSan.
 std::size_t multi_size(const fs::path& tmpdir) {
-  return env_count("BLUENOISE_MULTI_JOBS", kSanitized ? 300 : is_fast(tmpdir) ? 2000 : 600);
+  return env_count("BLUENOISE_MULTI_JOBS", kThreadSanitizer  ? 150
+                                           : kSanitized      ? 300
+                                           : is_fast(tmpdir) ? 2000
+                                                             : 600);
 }
 
 // Three instances race for the same inbox: each job is committed once, every instance takes

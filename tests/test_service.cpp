@@ -380,7 +380,7 @@ TEST(Service, ACommittedJobDroppedAgainIsNotRunTwice) {
   EXPECT_EQ(read_json(h.dir("status.json"))["processed"].value("duplicates", 0), 1);
 }
 
-TEST(Service, TwoHundredJobsEachEndInExactlyOneTerminalStateWithCliIdenticalSamples) {
+TEST(Service, BulkJobsEachEndInExactlyOneTerminalStateWithCliIdenticalSamples) {
   ServiceHarness h("service-200");
   struct Combo {
     std::string mesh;
@@ -405,7 +405,7 @@ TEST(Service, TwoHundredJobsEachEndInExactlyOneTerminalStateWithCliIdenticalSamp
     reference.push_back(read_file(out));
     ASSERT_FALSE(reference.back().empty());
   }
-  constexpr int kJobs = 200;
+  constexpr int kJobs = kThreadSanitizer ? 40 : 200;  // TSan runs the service ~10x slower
   const auto id_of = [](int i) {
     char id[16];
     std::snprintf(id, sizeof id, "bulk-%03d", i);
@@ -423,7 +423,7 @@ TEST(Service, TwoHundredJobsEachEndInExactlyOneTerminalStateWithCliIdenticalSamp
   for (int i = kJobs / 2; i < kJobs; ++i) h.submit(job_of(i));
   Strings names;
   for (int i = 0; i < kJobs; ++i) names.push_back(id_of(i) + ".json");
-  ASSERT_TRUE(h.wait_for_terminal(names, 150));
+  ASSERT_TRUE(h.wait_for_terminal(names, kThreadSanitizer ? 300 : 150));
   std::printf("[ timing  ] %d jobs in %.1f s\n", kJobs, seconds_since(start));
 
   std::vector<fs::path> results;

@@ -9,6 +9,22 @@
 
 namespace bluenoise::testing {
 
+// Sanitizer builds run the code several times slower (ASan about 2-4x, TSan 5-15x): tests of
+// the service scale their time limits by kSlowdown, and size their floods down under TSan.
+#if defined(__SANITIZE_THREAD__)
+inline constexpr bool kSanitized = true;
+inline constexpr bool kThreadSanitizer = true;
+inline constexpr double kSlowdown = 10.0;
+#elif defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kSanitized = true;
+inline constexpr bool kThreadSanitizer = false;
+inline constexpr double kSlowdown = 4.0;
+#else
+inline constexpr bool kSanitized = false;
+inline constexpr bool kThreadSanitizer = false;
+inline constexpr double kSlowdown = 1.0;
+#endif
+
 /// ../shared/meshes (or $BLUENOISE_MESHES). Empty path when the folder is absent.
 std::filesystem::path shared_mesh_dir();
 /// Path of one shared mesh; calls GTEST_SKIP-worthy failure text via `why` when missing.
