@@ -380,7 +380,7 @@ TEST(Service, ACommittedJobDroppedAgainIsNotRunTwice) {
   EXPECT_EQ(read_json(h.dir("status.json"))["processed"].value("duplicates", 0), 1);
 }
 
-TEST(Service, TwoHundredJobsEachEndInExactlyOneTerminalStateWithCliIdenticalSamples) {
+TEST(Service, BulkJobsEachEndInExactlyOneTerminalStateWithCliIdenticalSamples) {
   ServiceHarness h("service-200");
   struct Combo {
     std::string mesh;
@@ -405,7 +405,7 @@ TEST(Service, TwoHundredJobsEachEndInExactlyOneTerminalStateWithCliIdenticalSamp
     reference.push_back(read_file(out));
     ASSERT_FALSE(reference.back().empty());
   }
-  constexpr int kJobs = 200;
+  constexpr int kJobs = kThreadSanitizer ? 40 : 200;  // TSan runs the service ~10x slower
   const auto id_of = [](int i) {
     char id[16];
     std::snprintf(id, sizeof id, "bulk-%03d", i);
@@ -423,7 +423,7 @@ TEST(Service, TwoHundredJobsEachEndInExactlyOneTerminalStateWithCliIdenticalSamp
   for (int i = kJobs / 2; i < kJobs; ++i) h.submit(job_of(i));
   Strings names;
   for (int i = 0; i < kJobs; ++i) names.push_back(id_of(i) + ".json");
-  ASSERT_TRUE(h.wait_for_terminal(names, 150));
+  ASSERT_TRUE(h.wait_for_terminal(names, kThreadSanitizer ? 300 : 150));
   std::printf("[ timing  ] %d jobs in %.1f s\n", kJobs, seconds_since(start));
 
   std::vector<fs::path> results;
@@ -610,6 +610,21 @@ TEST(Service, HealthcheckFollowsTheServiceState) {
   const fs::path empty = h.root() / "empty-spool";
   fs::create_directories(empty);
   EXPECT_EQ(run_bluenoise("healthcheck --spool " + quoted(empty)).exit_code, 1);
+}
+
+// SPEC 5 / issue 6: a root service would write outputs as root; it needs --allow-root.
+TEST(Service, RefusesToRunAsRootWithoutAllowRoot) {
+  if (::geteuid() != 0)
+    GTEST_SKIP() << "needs effective UID 0 (the non-root start is covered by every other test "
+                    "and by scripts/container-test.sh)";
+  const fs::path root = fresh_temp_dir("service-root");
+  const fs::path spool = root / "spool";
+  const CommandResult r = run_bluenoise("serve --spool " + quoted(spool), 30);
+  EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("refusing to run as root"), std::string::npos) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("--allow-root"), std::string::npos) << r.stderr_text;
+  EXPECT_FALSE(entry_exists(spool)) << "nothing is created before the refusal";
+  fs::remove_all(root);
 }
 
 TEST(Service, PollModeFindsJobsDroppedAfterStart) {
