@@ -98,9 +98,10 @@ for m, title in (("fandisk", "FANDISK"), ("rocker-arm", "ROCKER ARM"), ("socket"
     if a and a.get("remesh"):
         r = a["remesh"]
         lines += ["Remesh of seed 1: %d vertices, %d triangles, genus %s (input %s), %d boundary "
-                  "loops, %d non-manifold edges." % (r["vertices"], r["triangles"], r["genus"],
-                                                     r["input_genus"], r["boundary_loops"],
-                                                     r["nonmanifold_edges"]), ""]
+                  "loops, %d non-manifold edges." % (r["output"]["vertices"], r["output"]["triangles"],
+                                                     r["output"]["genus"], r["input"]["genus"],
+                                                     r["output"]["boundary_loops"],
+                                                     r["output"]["nonmanifold_edges"]), ""]
     lines += [hdr, "|" + "---|" * 11,
               row("ours, with classification", a, ("ours", m, "classified"), runs),
               row("ours, `--uniform` (without)", load("ours_%s_uniform" % m), ("ours", m, "uniform"), runs),

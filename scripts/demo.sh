@@ -65,5 +65,6 @@ for row in [head] + rows:
     print("  ".join(row[i].ljust(widths[i]) for i in range(4)) + "  " + row[4])
 PY
 echo
-echo "outputs:  $demo/outputs/<job>/samples.ply (PLY: x y z nx ny nz class radius)"
+echo "outputs:  $demo/outputs/<job>/samples.ply (PLY: x y z nx ny nz class radius);"
+echo "          bracket-2000 also writes its triangulation, $demo/outputs/bracket-2000/remesh.ply"
 echo "results:  $demo/spool/results/<job>.json; job files in $demo/spool/{done,failed,rejected}/"

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "bluenoise/analysis.h"
+#include "bluenoise/mesh_io.h"
 #include "cli_runner.h"
 #include "test_support.h"
 
@@ -63,6 +65,67 @@ TEST_F(Cli, ReportJsonCarriesParametersCountsAndTimings) {
   EXPECT_EQ(
       classes["corner"].get<int>() + classes["sharp"].get<int>() + classes["smooth"].get<int>(),
       400);
+}
+
+// SPEC 2.7 through the command line: the remesh is written next to the samples, vertex i is
+// sample i, it is closed with the input's genus, and the report describes it.
+TEST_F(Cli, MeshOutWritesTheTriangulationOfTheSamplesAndTheReportDescribesIt) {
+  const auto remesh = dir_ / "remesh.ply";
+  const auto report = dir_ / "report.json";
+  const std::string samples_bytes =
+      sample("--seed 3 --mesh-out " + quoted(remesh) + " --report " + quoted(report), "s.ply");
+  ASSERT_FALSE(samples_bytes.empty());
+  const LoadedMesh out = read_mesh(remesh);
+  const PointCloud samples = read_point_cloud_ply(dir_ / "s.ply");
+  ASSERT_EQ(out.mesh.positions.size(), samples.positions.size());
+  for (std::size_t i = 0; i < samples.positions.size(); ++i)
+    ASSERT_LT((out.mesh.positions[i] - samples.positions[i]).norm(), 1e-5) << "vertex " << i;
+  const TopologyStats input = topology_stats(read_mesh(bracket_).mesh);
+  const TopologyStats t = topology_stats(out.mesh);
+  EXPECT_EQ(t.boundary_loops, 0u);
+  EXPECT_EQ(t.nonmanifold_edges, 0u);
+  EXPECT_EQ(t.genus, input.genus);
+  const std::string ply = read_file(remesh);
+  for (const char* line : {"element face", "property uchar class", "property float radius"})
+    EXPECT_NE(ply.find(line), std::string::npos) << line;
+
+  const auto j = nlohmann::json::parse(read_file(report));
+  ASSERT_TRUE(j["remesh"].is_object()) << j.dump(2);
+  EXPECT_EQ(j["remesh"]["output"]["genus"], input.genus);
+  EXPECT_EQ(j["remesh"]["input"]["genus"], input.genus);
+  EXPECT_EQ(j["remesh"]["output"]["triangles"], out.mesh.triangles.size());
+  EXPECT_EQ(j["remesh"]["meets_guarantees"], true);
+  for (const char* key : {"quality_min", "quality_mean", "angle_min_deg", "angle_mean_deg",
+                          "angle_below_30_percent", "hausdorff_percent"})
+    EXPECT_TRUE(j["remesh"][key].is_number()) << key;
+  EXPECT_GT(j["timings_ms"]["triangulate"].get<double>(), 0.0);
+  EXPECT_TRUE(j["triangulation"].is_object());
+
+  // The same samples as without --mesh-out: triangulating does not change the sampling.
+  EXPECT_EQ(samples_bytes, sample("--seed 3", "plain.ply"));
+  // OBJ and OFF by extension.
+  for (const char* name : {"remesh.obj", "remesh.off"}) {
+    sample("--seed 3 --mesh-out " + quoted(dir_ / name), "again.ply");
+    EXPECT_EQ(read_mesh(dir_ / name).mesh.triangles.size(), out.mesh.triangles.size()) << name;
+  }
+}
+
+TEST_F(Cli, MeshOutErrorsAreUsageErrorsAndWriteNothing) {
+  const auto out = dir_ / "x.ply";
+  auto r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) +
+                         " --mesh-out " + quoted(dir_ / "remesh.stl"));
+  EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("remesh.stl"), std::string::npos) << r.stderr_text;
+  r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) + " --mesh-out " +
+                    quoted(out));
+  EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
+  // Far too few samples for a genus-2 part: the error says how many would do.
+  r = run_bluenoise("sample " + quoted(bracket_) + " -n 4 -o " + quoted(out) + " --mesh-out " +
+                    quoted(dir_ / "remesh.ply"));
+  EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("samples for this mesh"), std::string::npos) << r.stderr_text;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "remesh.ply"));
 }
 
 TEST_F(Cli, ExitCodesFollowSysexits) {

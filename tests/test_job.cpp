@@ -74,6 +74,8 @@ constexpr const char* kIntegerRule =
 constexpr const char* kDuplicateRule = "duplicate keys (Python's json keeps the last one)";
 constexpr const char* kFileSizeRule = "the job file size limit (a schema sees values, not bytes)";
 constexpr const char* kSurrogateRule = "lone UTF-16 surrogate escapes (Python's json accepts them)";
+constexpr const char* kDistinctOutputsRule =
+    "outputs.mesh differs from outputs.samples (a comparison between two values)";
 
 std::vector<BadCase> bad_cases() {
   const FailureKind N = FailureKind::NotAJob;
@@ -272,10 +274,12 @@ std::vector<BadCase> bad_cases() {
       {"outputs.ascii 1", job_with("/outputs/ascii", 1), B, "outputs.ascii must be true or false"},
       {"outputs unknown key", job_with("/outputs/report", "out/report.json"), B,
        "unknown key 'report' in outputs (allowed: samples, mesh, ascii)"},
-      {"outputs.mesh present", job_with("/outputs/mesh", "out/remesh.ply"), B,
-       "job-1.json: outputs.mesh: triangulation (--mesh-out) is not available in this version"},
+      {"outputs.mesh .stl", job_with("/outputs/mesh", "out/remesh.stl"), B,
+       "outputs.mesh must end in \".ply\", \".obj\" or \".off\", not \"out/remesh.stl\""},
+      {"outputs.mesh no extension", job_with("/outputs/mesh", "out/remesh"), B,
+       "outputs.mesh must end in"},
       {"outputs.mesh same as samples", job_with("/outputs/mesh", "out/samples.ply"), B,
-       "outputs.mesh must differ from outputs.samples"},
+       "outputs.mesh must differ from outputs.samples", "job-1.json", kDistinctOutputsRule},
       {"outputs.mesh ..", job_with("/outputs/mesh", "../remesh.ply"), B,
        "outputs.mesh must not have '.' or '..'"},
       {"outputs.mesh number", job_with("/outputs/mesh", 3), B, "outputs.mesh must be a string"},
@@ -543,6 +547,13 @@ TEST(JobParse, PipelineOptionsFollowTheJob) {
   EXPECT_EQ(minimal.sampling.alpha, 0.0);  // the calibrated default, chosen by the pipeline
   EXPECT_EQ(minimal.features, FeatureMode::Classify);
   EXPECT_EQ(minimal.subdivision, SubdivisionMode::Auto);
+  EXPECT_FALSE(minimal.triangulate);
+
+  for (const char* mesh : {"out/remesh.ply", "out/remesh.OBJ", "out/remesh.off"}) {
+    const JobSpec job = parse_job(job_with("/outputs/mesh", mesh), "job-1.json", JobLimits{});
+    EXPECT_EQ(job.mesh_out, mesh);
+    EXPECT_TRUE(pipeline_options(job).triangulate) << mesh;
+  }
 }
 
 TEST(JobFileName, GivesTheIdOrNothing) {

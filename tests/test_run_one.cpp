@@ -163,6 +163,36 @@ TEST_F(RunOne, FailureResultsMatchTheResultSchema) {
 }
 
 // A missing output root is created like the folders below it (not reported as input_missing).
+// outputs.mesh: the remesh is a second output with its own sha256, the report describes it, and
+// the result still matches the schema.
+TEST_F(RunOne, AJobWithOutputsMeshWritesTheRemeshAsASecondOutput) {
+  json job = make_job("remeshed", "sphere.ply", 300, 5);
+  job["outputs"]["mesh"] = "remeshed/remesh.off";
+  const fs::path job_file = write_job(job);
+  const CommandResult r = run(quoted(job_file) + roots());
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  const fs::path result_file = out_ / "remeshed.result.json";
+  const auto verdicts =
+      validate_json_schema(source_dir() / "config" / "result.schema.json", {result_file});
+  EXPECT_EQ(verdicts.at(result_file.string()), "VALID");
+  const json result = read_json(result_file);
+  ASSERT_EQ(result["outputs"].size(), 2u) << result.dump(2);
+  const json& mesh = result["outputs"][1];
+  EXPECT_EQ(mesh.value("role", ""), "mesh");
+  EXPECT_EQ(mesh.value("path", ""), "remeshed/remesh.off");
+  const std::string bytes = read_file(out_ / "remeshed" / "remesh.off");
+  ASSERT_EQ(bytes.rfind("OFF", 0), 0u) << "an OFF file, chosen by the extension";
+  EXPECT_EQ(mesh.value("bytes", std::uint64_t{0}), bytes.size());
+  EXPECT_EQ(mesh.value("sha256", ""), service::sha256_hex(bytes));
+  const json& remesh = result["report"]["remesh"];
+  ASSERT_TRUE(remesh.is_object()) << result["report"].dump(2);
+  EXPECT_EQ(remesh["output"]["genus"], 0);
+  EXPECT_EQ(remesh["output"]["boundary_loops"], 0);
+  EXPECT_EQ(remesh["output"]["vertices"], result["report"]["samples"]["count"]);
+  EXPECT_EQ(remesh["meets_guarantees"], true);
+  EXPECT_GT(result["timings_ms"].value("triangulate", 0.0), 0.0);
+}
+
 TEST_F(RunOne, MissingOutputRootIsCreatedLikeTheFoldersBelowIt) {
   const fs::path job = write_job(make_job("fresh-root", "cube.ply", 100, 1));
   const fs::path fresh = dir_ / "not-yet" / "out";

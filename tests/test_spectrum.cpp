@@ -455,8 +455,9 @@ TEST_F(AnalyzeCli, DescribesARemesh) {
   ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
   const auto j = nlohmann::json::parse(testing::read_file(json_path));
   ASSERT_TRUE(j["remesh"].is_object());
-  EXPECT_EQ(j["remesh"]["genus"], 0);
-  EXPECT_EQ(j["remesh"]["triangles"], 6 * 6 * 6 * 2);
+  EXPECT_EQ(j["remesh"]["output"]["genus"], 0);
+  EXPECT_EQ(j["remesh"]["output"]["triangles"], 6 * 6 * 6 * 2);
+  EXPECT_EQ(j["remesh"]["input"]["euler_characteristic"], 2);
   EXPECT_EQ(j["remesh"]["meets_guarantees"], true);
   EXPECT_LT(j["remesh"]["hausdorff_percent"].get<double>(), 1e-6);
   std::string why;

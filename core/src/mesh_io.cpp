@@ -1199,13 +1199,21 @@ std::string mesh_file_bytes(const std::filesystem::path& path, const TriangleMes
     if (samples->size() != mesh.positions.size())
       throw Error(ErrorCode::Internal, "write_mesh: the sample set and the mesh differ in size");
   }
+  const std::optional<MeshFormat> format = output_mesh_format(path);
+  if (format == MeshFormat::Ply) return mesh_ply_bytes(mesh, samples, encoding);
+  if (format == MeshFormat::Obj) return mesh_obj_bytes(mesh);
+  if (format == MeshFormat::Off) return mesh_off_bytes(mesh);
+  throw Error(ErrorCode::CannotCreateOutput,
+              "cannot write '" + path.string() + "': unsupported mesh extension '" +
+                  lower_extension(path.string()) + "' (use .ply, .obj or .off)");
+}
+
+std::optional<MeshFormat> output_mesh_format(const std::filesystem::path& path) {
   const std::string ext = lower_extension(path.string());
-  if (ext == ".ply") return mesh_ply_bytes(mesh, samples, encoding);
-  if (ext == ".obj") return mesh_obj_bytes(mesh);
-  if (ext == ".off") return mesh_off_bytes(mesh);
-  throw Error(ErrorCode::CannotCreateOutput, "cannot write '" + path.string() +
-                                                 "': unsupported mesh extension '" + ext +
-                                                 "' (use .ply, .obj or .off)");
+  if (ext == ".ply") return MeshFormat::Ply;
+  if (ext == ".obj") return MeshFormat::Obj;
+  if (ext == ".off") return MeshFormat::Off;
+  return std::nullopt;
 }
 
 void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh,

@@ -19,6 +19,7 @@
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_io.h"
 #include "bluenoise/mesh_repair.h"
+#include "bluenoise/service/report_json.h"
 #include "bluenoise/spectrum.h"
 #include "bluenoise/svg_plot.h"
 #include "bluenoise/triangulation.h"
@@ -87,41 +88,6 @@ json quality_json(const QualityReport& r) {
       {"snap_max", number(r.snap_max)},
       {"snap_mean", number(r.snap_mean)},
   };
-}
-
-json topology_json(const TopologyStats& t) {
-  return {{"vertices", t.vertices},     {"edges", t.edges},
-          {"triangles", t.faces},       {"boundary_loops", t.boundary_loops},
-          {"components", t.components}, {"nonmanifold_edges", t.nonmanifold_edges},
-          {"genus", t.genus},           {"euler_characteristic", t.euler_characteristic}};
-}
-
-/// The remesh figures of issue 3 (measure_remesh).
-json remesh_quality_json(const RemeshQuality& q) {
-  return {{"input", topology_json(q.input)},
-          {"output", topology_json(q.output)},
-          {"vertices", q.output.vertices},
-          {"triangles", q.output.faces},
-          {"genus", q.output.genus},
-          {"input_genus", q.input.genus},
-          {"boundary_loops", q.output.boundary_loops},
-          {"nonmanifold_edges", q.output.nonmanifold_edges},
-          {"nonmanifold_vertices", q.nonmanifold_vertices},
-          {"inconsistent_edges", q.inconsistent_edges},
-          {"duplicate_triangles", q.duplicate_triangles},
-          {"degenerate_triangles", q.degenerate_triangles},
-          {"orientation_agreement", number(q.orientation_agreement)},
-          {"quality_min", number(q.quality_min)},
-          {"quality_mean", number(q.quality_mean)},
-          {"angle_min_deg", number(q.angle_min_deg)},
-          {"angle_mean_deg", number(q.angle_mean_deg)},
-          {"angle_below_30_percent", number(q.angle_below_30_percent)},
-          {"hausdorff_percent", number(q.hausdorff_percent)},
-          {"hausdorff_to_input_percent", number(q.hausdorff_to_input_percent)},
-          {"hausdorff_to_remesh_percent", number(q.hausdorff_to_remesh_percent)},
-          {"mean_distance_percent", number(q.mean_distance_percent)},
-          {"hausdorff_points", q.hausdorff_points},
-          {"meets_guarantees", q.meets_guarantees()}};
 }
 
 json summary_json(const SpectrumSummary& s) {
@@ -394,7 +360,7 @@ int run_analyze(const AnalyzeArgs& args) {
     remesh = read_mesh(args.remesh).mesh;
     const auto t = Clock::now();
     const RemeshQuality q = measure_remesh(mesh, *remesh);
-    remesh_json = remesh_quality_json(q);
+    remesh_json = remesh_quality_to_json(q);
     remesh_json["file"] = args.remesh;
     remesh_json["measure_ms"] = ms_since(t);
     spdlog::info(

@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <charconv>
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <new>
@@ -31,6 +32,7 @@ struct SampleArgs {
   std::string input;
   std::size_t target = 1000;
   std::string output;
+  std::string mesh_out;  ///< --mesh-out: the triangulation of the samples (SPEC 2.7)
   std::uint64_t seed = 0;
   bool exact = false;
   bool uniform = false;
@@ -74,6 +76,14 @@ int run_sample(const SampleArgs& args) {
   options.sampling.alpha = args.alpha;
   options.features = args.uniform ? FeatureMode::Uniform : FeatureMode::Classify;
   parse_subdivision(args.subdivision, options);
+  options.triangulate = !args.mesh_out.empty();
+  if (options.triangulate) {
+    if (!output_mesh_format(args.mesh_out))  // refused before the work, not after
+      throw Error(ErrorCode::Usage, "--mesh-out '" + args.mesh_out +
+                                        "': the remesh is written as .ply, .obj or .off");
+    if (std::filesystem::path(args.mesh_out) == std::filesystem::path(args.output))
+      throw Error(ErrorCode::Usage, "--mesh-out must differ from -o ('" + args.output + "')");
+  }
 
   std::optional<tbb::global_control> threads;
   if (args.threads > 0)
@@ -95,14 +105,25 @@ int run_sample(const SampleArgs& args) {
                report.sample_classes[0], report.sample_classes[1], report.sample_classes[2],
                t.sample);
 
+  if (report.remesh) {
+    const RemeshQuality& q = *report.remesh;
+    spdlog::info(
+        "triangulated: {} vertices, {} triangles, genus {} (input {}), {} boundary loops; Q mean "
+        "{:.3f}, smallest angle {:.1f} deg, Hausdorff {:.3f}% of the diagonal, in {:.1f} ms",
+        q.output.vertices, q.output.faces, q.output.genus, q.input.genus, q.output.boundary_loops,
+        q.quality_mean, q.angle_min_deg, q.hausdorff_percent, t.triangulate);
+  }
+
   const auto start = std::chrono::steady_clock::now();
-  write_samples_ply(args.output, result.samples,
-                    args.ascii ? PlyEncoding::Ascii : PlyEncoding::BinaryLittleEndian);
+  const PlyEncoding encoding = args.ascii ? PlyEncoding::Ascii : PlyEncoding::BinaryLittleEndian;
+  write_samples_ply(args.output, result.samples, encoding);
+  if (result.remesh) write_mesh(args.mesh_out, *result.remesh, &result.samples, encoding);
   report.timings.write =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   report.peak_rss_bytes = peak_rss_bytes();
   if (!args.report.empty()) write_text_file(args.report, report_to_json(report).dump(2) + "\n");
-  spdlog::info("wrote {} ({:.1f} ms); total {:.1f} ms", args.output, report.timings.write,
+  spdlog::info("wrote {}{}{} ({:.1f} ms); total {:.1f} ms", args.output,
+               args.mesh_out.empty() ? "" : " and ", args.mesh_out, report.timings.write,
                report.timings.total());
   return 0;
 }
@@ -154,6 +175,8 @@ int run_command_line(int argc, char** argv) {
   sample_cmd->add_option("--seed", sample.seed, "Random seed (same seed: same bytes)");
   sample_cmd->add_flag("--exact", sample.exact, "Exactly N samples");
   sample_cmd->add_flag("--uniform", sample.uniform, "No classification: constant radius");
+  sample_cmd->add_option("--mesh-out", sample.mesh_out,
+                         "Also triangulate the samples into this mesh (.ply, .obj or .off)");
   sample_cmd->add_option("--report", sample.report, "Write a JSON report here");
   sample_cmd->add_option("--geodesic", sample.geodesic, "Geodesic distance")
       ->check(CLI::IsMember({"dijkstra", "fmm"}));

@@ -7,6 +7,7 @@
 #include <cctype>
 #include <limits>
 
+#include "bluenoise/mesh_io.h"
 #include "bluenoise/service/failure.h"
 
 namespace bluenoise::service {
@@ -166,16 +167,11 @@ JobSpec parse_job(std::string_view bytes, std::string_view file_name, const JobL
     if (outputs.has("mesh")) {
       check_relative_path(job.mesh_out, source, "outputs.mesh");
       if (job.mesh_out == job.samples_out) outputs.fail("mesh", "must differ from outputs.samples");
+      if (!output_mesh_format(job.mesh_out))
+        outputs.fail("mesh", "must end in \".ply\", \".obj\" or \".off\", not " +
+                                 describe_value(json(job.mesh_out)));
     }
     job.ascii = outputs.optional_bool("ascii").value_or(false);
-    // Triangulation (SPEC 2.7) is planned; until it is built a job asking for it fails here.
-    // Remove this one check (and the "not" in config/job.schema.json) when it exists.
-    if (outputs.has("mesh")) {
-      throw JobError(FailureKind::BadJob,
-                     source +
-                         ": outputs.mesh: triangulation (--mesh-out) is not available in this "
-                         "version");
-    }
   }
 
   job.timeout_s = limits.default_timeout_s;
@@ -201,6 +197,7 @@ PipelineOptions pipeline_options(const JobSpec& job) {
   } else {
     options.subdivision = SubdivisionMode::Auto;
   }
+  options.triangulate = !job.mesh_out.empty();
   return options;
 }
 

@@ -258,8 +258,8 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
     run.run_ms = clock.lap();
     timings["run"] = run.run_ms;
 
-    const std::string ply = samples_ply_bytes(
-        sampled.samples, job.ascii ? PlyEncoding::Ascii : PlyEncoding::BinaryLittleEndian);
+    const PlyEncoding encoding = job.ascii ? PlyEncoding::Ascii : PlyEncoding::BinaryLittleEndian;
+    const std::string ply = samples_ply_bytes(sampled.samples, encoding);
     {
       const CrashPointsInWrite crash_in_write("mid_output", "", file_name);
       fs.write_atomic(
@@ -271,6 +271,17 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
                        {"path", job.samples_out},
                        {"bytes", ply.size()},
                        {"sha256", sha256_hex(ply)}});
+    if (sampled.remesh) {
+      const std::string mesh =
+          mesh_file_bytes(job.mesh_out, *sampled.remesh, &sampled.samples, encoding);
+      fs.write_atomic(
+          prepare_output(fs, config.output_root, job.mesh_out, file_name + ": outputs.mesh"), mesh,
+          false);
+      outputs.push_back({{"role", "mesh"},
+                         {"path", job.mesh_out},
+                         {"bytes", mesh.size()},
+                         {"sha256", sha256_hex(mesh)}});
+    }
     sampled.report.timings.write = clock.lap();
     timings["write"] = sampled.report.timings.write;
     timings["commit"] = sampled.report.timings.write;

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/service/report_json.h"
 
+#include <cmath>
+
 namespace bluenoise {
 namespace {
 
@@ -8,7 +10,49 @@ nlohmann::json class_counts(const std::array<std::size_t, 3>& counts) {
   return {{"corner", counts[0]}, {"sharp", counts[1]}, {"smooth", counts[2]}};
 }
 
+nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+nlohmann::json topology_json(const TopologyStats& t) {
+  return {{"vertices", t.vertices},     {"edges", t.edges},
+          {"triangles", t.faces},       {"boundary_loops", t.boundary_loops},
+          {"components", t.components}, {"nonmanifold_edges", t.nonmanifold_edges},
+          {"genus", t.genus},           {"euler_characteristic", t.euler_characteristic}};
+}
+
+nlohmann::json triangulation_json(const TriangulationStats& s) {
+  return {{"refinements", s.refinements},
+          {"flap_splits", s.flap_splits},
+          {"merged_duplicates", s.merged_duplicates},
+          {"pillows_removed", s.pillows_removed},
+          {"crease_cuts", s.crease_cuts},
+          {"edges_unzipped", s.edges_unzipped},
+          {"orphans_inserted", s.orphans_inserted},
+          {"flips", s.flips},
+          {"feature_edges", s.feature_edges}};
+}
+
 }  // namespace
+
+nlohmann::json remesh_quality_to_json(const RemeshQuality& q) {
+  return {{"input", topology_json(q.input)},
+          {"output", topology_json(q.output)},
+          {"nonmanifold_vertices", q.nonmanifold_vertices},
+          {"inconsistent_edges", q.inconsistent_edges},
+          {"duplicate_triangles", q.duplicate_triangles},
+          {"degenerate_triangles", q.degenerate_triangles},
+          {"orientation_agreement", number(q.orientation_agreement)},
+          {"quality_min", number(q.quality_min)},
+          {"quality_mean", number(q.quality_mean)},
+          {"angle_min_deg", number(q.angle_min_deg)},
+          {"angle_mean_deg", number(q.angle_mean_deg)},
+          {"angle_below_30_percent", number(q.angle_below_30_percent)},
+          {"hausdorff_percent", number(q.hausdorff_percent)},
+          {"hausdorff_to_input_percent", number(q.hausdorff_to_input_percent)},
+          {"hausdorff_to_remesh_percent", number(q.hausdorff_to_remesh_percent)},
+          {"mean_distance_percent", number(q.mean_distance_percent)},
+          {"hausdorff_points", q.hausdorff_points},
+          {"meets_guarantees", q.meets_guarantees()}};
+}
 
 nlohmann::json report_to_json(const SamplingReport& r) {
   const PipelineOptions& o = r.options;
@@ -19,7 +63,7 @@ nlohmann::json report_to_json(const SamplingReport& r) {
                            {"edge_fraction", o.auto_edge_fraction},
                            {"h_sub", r.h_sub}}
           : nlohmann::json{{"mode", "uniform"}, {"levels", o.subdivision_levels}};
-  return {
+  nlohmann::json report = {
       {"input",
        {{"file", r.input},
         {"format", r.format},
@@ -79,6 +123,12 @@ nlohmann::json report_to_json(const SamplingReport& r) {
         {"total", r.timings.total()}}},
       {"peak_rss_bytes", r.peak_rss_bytes},
   };
+  if (r.remesh) {
+    report["remesh"] = remesh_quality_to_json(*r.remesh);
+    report["remesh"]["measure_ms"] = r.remesh_measure_ms;
+  }
+  if (r.triangulation) report["triangulation"] = triangulation_json(*r.triangulation);
+  return report;
 }
 
 }  // namespace bluenoise

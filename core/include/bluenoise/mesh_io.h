@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "bluenoise/mesh.h"
@@ -45,6 +46,9 @@ void write_samples_ply(const std::filesystem::path& path, const SampleSet& sampl
 void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh,
                 const SampleSet* samples = nullptr,
                 PlyEncoding encoding = PlyEncoding::BinaryLittleEndian);
+/// The format write_mesh() writes to `path`: by its extension (.ply, .obj, .off, any case);
+/// nullopt for another extension.
+[[nodiscard]] std::optional<MeshFormat> output_mesh_format(const std::filesystem::path& path);
 /// The bytes write_mesh() would write to `path` (the format is chosen by its extension).
 /// Throws Error(CannotCreateOutput) for an extension that is not .ply, .obj or .off.
 [[nodiscard]] std::string mesh_file_bytes(const std::filesystem::path& path,
