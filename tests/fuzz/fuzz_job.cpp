@@ -16,6 +16,7 @@
 #include <string_view>
 #include <typeinfo>
 
+#include "bluenoise/mesh_io.h"
 #include "bluenoise/service/config.h"
 #include "bluenoise/service/failure.h"
 #include "bluenoise/service/job.h"
@@ -95,13 +96,16 @@ void check_accepted_job(const JobSpec& job, const std::string& expected_id,
   require(
       !job.subdivision_levels || (*job.subdivision_levels >= 0 && *job.subdivision_levels <= 12),
       "parse_job accepted subdivision out of range");
-  require(job.mesh_out.empty(), "parse_job accepted outputs.mesh (triangulation is not built)");
+  require(job.mesh_out.empty() ||
+              (job.mesh_out != job.samples_out && output_mesh_format(job.mesh_out).has_value()),
+          "parse_job accepted an outputs.mesh that is the samples path or not .ply/.obj/.off");
   std::string suffix = job.samples_out.substr(job.samples_out.size() -
                                               std::min<std::size_t>(4, job.samples_out.size()));
   std::transform(suffix.begin(), suffix.end(), suffix.begin(),
                  [](char c) { return static_cast<char>(c >= 'A' && c <= 'Z' ? c + 32 : c); });
   require(suffix == ".ply", "parse_job accepted outputs.samples not ending in .ply");
-  for (const std::string* path : {&job.input_mesh, &job.samples_out}) {
+  for (const std::string* path : {&job.input_mesh, &job.samples_out, &job.mesh_out}) {
+    if (path->empty()) continue;  // outputs.mesh is optional
     const bool ok =
         returns_or_rejects("check_relative_path(accepted)", "fuzz.json", Allowed::BadJobOnly,
                            [&] { check_relative_path(*path, "fuzz.json", "path"); });

@@ -45,7 +45,7 @@ struct JobSpec {
 /// Parses and validates one job file. `file_name` is the name in the spool (the id must match
 /// it). Throws JobError: NotAJob for a file that is not a JSON object within the limits, BadJob
 /// for everything else (unknown keys, wrong types, missing fields, N out of range, id/name
-/// mismatch, bad paths, outputs.mesh while triangulation is not built).
+/// mismatch, bad paths, an outputs.mesh that is not .ply/.obj/.off or is the samples path).
 [[nodiscard]] JobSpec parse_job(std::string_view bytes, std::string_view file_name,
                                 const JobLimits& limits);
 
