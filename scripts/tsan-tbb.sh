@@ -38,6 +38,11 @@ src="$(find "$work" -maxdepth 1 -type d -name 'oneTBB-*' | head -1)"
 cmake -S "$src" -B "$work/build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTBB_SANITIZE=thread \
   -DTBB_TEST=OFF -DTBB_EXAMPLES=OFF -DTBBMALLOC_BUILD=OFF -DTBB_STRICT=OFF \
   -DCMAKE_INSTALL_PREFIX="$prefix" >/dev/null
-cmake --build "$work/build" -j "${JOBS:-2}" >/dev/null
+# gcc warns that TSan does not model atomic_thread_fence (TBB uses a few): keep the log quiet
+# unless the build fails.
+cmake --build "$work/build" -j "${JOBS:-2}" >"$work/build.log" 2>&1 || {
+  tail -50 "$work/build.log" >&2
+  exit 1
+}
 cmake --install "$work/build" >/dev/null
 echo "tsan-tbb: oneTBB $version with -fsanitize=thread installed in $prefix"
