@@ -304,6 +304,21 @@ TEST_F(SchedulerTest, LiveInstancesClaimsAreLeftAlone) {
   EXPECT_EQ(states_of("j.json"), std::vector<std::string>{"done"});
 }
 
+TEST_F(SchedulerTest, ALockFileLeftWithoutAClaimFolderIsRemovedOnlyWhenItsInstanceIsDead) {
+  // An instance killed between taking its lock and creating claimed/<id>/ leaves just the lock.
+  fs.make_dirs("spool/instances");
+  fs.write_atomic("spool/instances/killed.lock", "", false);
+  auto alive = make_scheduler("alive");
+  alive->start();
+  auto s = make_scheduler("one");
+  s->start();
+  EXPECT_EQ(fs.kind("spool/instances/killed.lock"), EntryKind::Missing);
+  EXPECT_EQ(fs.kind("spool/instances/alive.lock"), EntryKind::Regular);  // held: left alone
+  EXPECT_EQ(fs.kind("spool/instances/one.lock"), EntryKind::Regular);
+  EXPECT_EQ(s->recover_dead_instances(), 0u);
+  EXPECT_EQ(fs.kind("spool/instances/alive.lock"), EntryKind::Regular);
+}
+
 TEST_F(SchedulerTest, StaleClaimWithCommittedResultIsRolledForward) {
   fs.make_dirs("spool/claimed/gone");
   fs.write_atomic("spool/claimed/gone/k.json", job_json("k"), false);

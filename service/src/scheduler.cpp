@@ -9,6 +9,7 @@
 #include <limits>
 #include <optional>
 #include <random>
+#include <set>
 #include <thread>
 
 #include "bluenoise/errors.h"
@@ -498,18 +499,27 @@ void Scheduler::roll_forward(const std::string& owner, const std::string& name) 
 }
 
 std::size_t Scheduler::recover_dead_instances() {
+  // Other instances: those with a claim folder, and those with only a lock file (killed between
+  // creating the lock and the claim folder, or while stopping). A free lock means dead.
+  std::set<std::string> owners;
+  for (const DirEntry& e : fs_.list(join(spool_.root(), "claimed")))
+    if (e.kind == EntryKind::Directory) owners.insert(e.name);
+  constexpr std::string_view kLockSuffix = ".lock";
+  for (const DirEntry& e : fs_.list(spool_.instances()))
+    if (e.kind == EntryKind::Regular && !e.name.starts_with('.') && e.name.ends_with(kLockSuffix))
+      owners.insert(e.name.substr(0, e.name.size() - kLockSuffix.size()));
+  owners.erase(instance());
   std::size_t recovered = 0;
-  for (const DirEntry& owner : fs_.list(join(spool_.root(), "claimed"))) {
-    if (owner.kind != EntryKind::Directory || owner.name == instance()) continue;
-    const std::unique_ptr<FileLock> lock = fs_.try_lock(spool_.lock_file(owner.name));
+  for (const std::string& owner : owners) {
+    const std::unique_ptr<FileLock> lock = fs_.try_lock(spool_.lock_file(owner));
     if (!lock) continue;  // alive
-    for (const DirEntry& e : fs_.list(spool_.claimed(owner.name))) {
+    for (const DirEntry& e : fs_.list(spool_.claimed(owner))) {
       if (e.kind == EntryKind::Directory || e.name.starts_with('.')) continue;
-      roll_forward(owner.name, e.name);
+      roll_forward(owner, e.name);
       ++recovered;
     }
-    if (fs_.list(spool_.claimed(owner.name)).empty()) fs_.remove(spool_.claimed(owner.name));
-    fs_.remove(spool_.lock_file(owner.name));
+    if (fs_.list(spool_.claimed(owner)).empty()) fs_.remove(spool_.claimed(owner));
+    fs_.remove(spool_.lock_file(owner));
   }
   next_recovery_ = clock_.now() + config_.stale_check_interval_s;
   return recovered;
