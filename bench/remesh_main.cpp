@@ -74,6 +74,8 @@ int run(int argc, char** argv) {
   double flip_dihedral = bluenoise::TriangulationOptions{}.max_flip_dihedral_deg;
   sample->add_option("--flip-dihedral", flip_dihedral,
                      "TriangulationOptions::max_flip_dihedral_deg");
+  int relax = 0;
+  sample->add_option("--relax", relax, "TriangulationOptions::relax_iterations");
   auto* measure = app.add_subcommand("measure", "measure REMESH against INPUT");
   measure->add_option("input", input)->required();
   measure->add_option("remesh", remesh_path)->required();
@@ -90,6 +92,7 @@ int run(int argc, char** argv) {
     options.sampling.seed = seed;
     options.triangulate = true;
     options.triangulation.max_flip_dihedral_deg = flip_dihedral;
+    options.triangulation.relax_iterations = relax;
     const auto r = bluenoise::sample_file(input, options);
     const auto& t = r.report.timings;
     j = to_json(*r.report.remesh);
@@ -110,8 +113,11 @@ int run(int argc, char** argv) {
                           {"edges_unzipped", s.edges_unzipped},
                           {"crease_cuts", s.crease_cuts},
                           {"flips", s.flips},
-                          {"feature_edges", s.feature_edges}};
-    if (!out.empty()) bluenoise::write_mesh(out, *r.remesh, &r.samples);
+                          {"feature_edges", s.feature_edges},
+                          {"relaxed_vertices", s.relaxed_vertices},
+                          {"relax_rejected", s.relax_rejected},
+                          {"relax_dropped", s.relax_dropped}};
+    if (!out.empty()) bluenoise::write_mesh(out, *r.remesh, &r.remesh_vertices);
   } else if (*repair) {
     const auto loaded = bluenoise::read_mesh(input);
     const auto repaired = bluenoise::repair_mesh(loaded.mesh, input, {});

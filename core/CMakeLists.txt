@@ -12,6 +12,7 @@ add_library(bluenoise_core
   src/pipeline.cpp
   src/analysis.cpp
   src/ply_format.cpp
+  src/triangle_tree.cpp
   src/triangulation.cpp
   src/spectrum.cpp
   src/svg_plot.cpp

@@ -110,6 +110,27 @@ TEST_F(Cli, MeshOutWritesTheTriangulationOfTheSamplesAndTheReportDescribesIt) {
   }
 }
 
+TEST_F(Cli, RelaxMovesSmoothRemeshVerticesKeepsTheSamplesAndIsReported) {
+  const auto plain = dir_ / "plain.json", relaxed = dir_ / "relaxed.json";
+  const std::string samples_bytes = sample(
+      "--seed 3 --mesh-out " + quoted(dir_ / "a.ply") + " --report " + quoted(plain), "sa.ply");
+  EXPECT_EQ(samples_bytes, sample("--seed 3 --mesh-out " + quoted(dir_ / "b.ply") +
+                                      " --relax 5 --report " + quoted(relaxed),
+                                  "sb.ply"))
+      << "--relax must not change the samples";
+  const auto p = nlohmann::json::parse(read_file(plain));
+  const auto r = nlohmann::json::parse(read_file(relaxed));
+  EXPECT_EQ(p["triangulation"]["relax_iterations"], 0);
+  EXPECT_EQ(p["triangulation"]["relaxed_vertices"], 0);
+  EXPECT_EQ(r["triangulation"]["relax_iterations"], 5);
+  EXPECT_GT(r["triangulation"]["relaxed_vertices"].get<int>(), 100);
+  EXPECT_EQ(r["remesh"]["meets_guarantees"], true);
+  EXPECT_GT(r["remesh"]["quality_mean"].get<double>(), p["remesh"]["quality_mean"].get<double>());
+  const LoadedMesh a = read_mesh(dir_ / "a.ply"), b = read_mesh(dir_ / "b.ply");
+  ASSERT_EQ(a.mesh.positions.size(), b.mesh.positions.size());
+  EXPECT_NE(a.mesh.positions, b.mesh.positions);
+}
+
 TEST_F(Cli, MeshOutErrorsAreUsageErrorsAndWriteNothing) {
   const auto out = dir_ / "x.ply";
   auto r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) +
@@ -126,6 +147,14 @@ TEST_F(Cli, MeshOutErrorsAreUsageErrorsAndWriteNothing) {
   EXPECT_NE(r.stderr_text.find("samples for this mesh"), std::string::npos) << r.stderr_text;
   EXPECT_FALSE(std::filesystem::exists(out));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "remesh.ply"));
+  // --relax shapes the remesh: without --mesh-out it is a usage error, and so is K > 100.
+  r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) + " --relax 5");
+  EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("--mesh-out"), std::string::npos) << r.stderr_text;
+  r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) + " --mesh-out " +
+                    quoted(dir_ / "remesh.ply") + " --relax 101");
+  EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 TEST_F(Cli, ExitCodesFollowSysexits) {

@@ -273,7 +273,18 @@ std::vector<BadCase> bad_cases() {
        "outputs.ascii must be true or false, not \"yes\""},
       {"outputs.ascii 1", job_with("/outputs/ascii", 1), B, "outputs.ascii must be true or false"},
       {"outputs unknown key", job_with("/outputs/report", "out/report.json"), B,
-       "unknown key 'report' in outputs (allowed: samples, mesh, ascii)"},
+       "unknown key 'report' in outputs (allowed: samples, mesh, mesh_relax, ascii)"},
+      {"outputs.mesh_relax without mesh", job_with("/outputs/mesh_relax", 5), B,
+       "outputs.mesh_relax shapes the remesh: it needs outputs.mesh"},
+      {"outputs.mesh_relax 101",
+       job_with("/outputs", {{"samples", "out/s.ply"}, {"mesh", "out/r.ply"}, {"mesh_relax", 101}}),
+       B, "outputs.mesh_relax must be"},
+      {"outputs.mesh_relax -1",
+       job_with("/outputs", {{"samples", "out/s.ply"}, {"mesh", "out/r.ply"}, {"mesh_relax", -1}}),
+       B, "outputs.mesh_relax must be"},
+      {"outputs.mesh_relax string",
+       job_with("/outputs", {{"samples", "out/s.ply"}, {"mesh", "out/r.ply"}, {"mesh_relax", "5"}}),
+       B, "outputs.mesh_relax must be"},
       {"outputs.mesh .stl", job_with("/outputs/mesh", "out/remesh.stl"), B,
        "outputs.mesh must end in \".ply\", \".obj\" or \".off\", not \"out/remesh.stl\""},
       {"outputs.mesh no extension", job_with("/outputs/mesh", "out/remesh"), B,
@@ -553,7 +564,13 @@ TEST(JobParse, PipelineOptionsFollowTheJob) {
     const JobSpec job = parse_job(job_with("/outputs/mesh", mesh), "job-1.json", JobLimits{});
     EXPECT_EQ(job.mesh_out, mesh);
     EXPECT_TRUE(pipeline_options(job).triangulate) << mesh;
+    EXPECT_EQ(pipeline_options(job).triangulation.relax_iterations, 0);
   }
+  const JobSpec relaxed = parse_job(
+      job_with("/outputs", {{"samples", "out/s.ply"}, {"mesh", "out/r.ply"}, {"mesh_relax", 5}}),
+      "job-1.json", JobLimits{});
+  EXPECT_EQ(relaxed.mesh_relax, 5);
+  EXPECT_EQ(pipeline_options(relaxed).triangulation.relax_iterations, 5);
 }
 
 TEST(JobFileName, GivesTheIdOrNothing) {

@@ -163,11 +163,12 @@ TEST_F(RunOne, FailureResultsMatchTheResultSchema) {
 }
 
 // A missing output root is created like the folders below it (not reported as input_missing).
-// outputs.mesh: the remesh is a second output with its own sha256, the report describes it, and
-// the result still matches the schema.
+// outputs.mesh (relaxed, outputs.mesh_relax): the remesh is a second output with its own sha256,
+// the report describes it, and the result still matches the schema.
 TEST_F(RunOne, AJobWithOutputsMeshWritesTheRemeshAsASecondOutput) {
   json job = make_job("remeshed", "sphere.ply", 300, 5);
   job["outputs"]["mesh"] = "remeshed/remesh.off";
+  job["outputs"]["mesh_relax"] = 3;
   const fs::path job_file = write_job(job);
   const CommandResult r = run(quoted(job_file) + roots());
   ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
@@ -190,6 +191,8 @@ TEST_F(RunOne, AJobWithOutputsMeshWritesTheRemeshAsASecondOutput) {
   EXPECT_EQ(remesh["output"]["boundary_loops"], 0);
   EXPECT_EQ(remesh["output"]["vertices"], result["report"]["samples"]["count"]);
   EXPECT_EQ(remesh["meets_guarantees"], true);
+  EXPECT_EQ(result["report"]["triangulation"]["relax_iterations"], 3);
+  EXPECT_GT(result["report"]["triangulation"]["relaxed_vertices"].get<int>(), 0);
   EXPECT_GT(result["timings_ms"].value("triangulate", 0.0), 0.0);
 }
 

@@ -89,8 +89,15 @@ void expect_guarantees(const TriangleMesh& input, const PipelineResult& r) {
   ASSERT_TRUE(r.report.remesh.has_value());
   const TriangleMesh& out = *r.remesh;
   EXPECT_EQ(out.positions.size(), r.samples.size());
-  for (std::size_t i = 0; i < out.positions.size(); ++i)
+  const bool relaxed = r.report.options.triangulation.relax_iterations > 0;
+  for (std::size_t i = 0; i < out.positions.size(); ++i) {
+    // Relaxation moves only smooth samples; otherwise vertex i is sample i.
+    if (relaxed && r.samples.classes[i] == VertexClass::Smooth) continue;
     ASSERT_EQ(out.positions[i], r.samples.positions[i]) << "vertex " << i << " is not sample " << i;
+  }
+  ASSERT_EQ(r.remesh_vertices.size(), out.positions.size());
+  EXPECT_EQ(r.remesh_vertices.positions, out.positions);
+  EXPECT_EQ(r.remesh_vertices.classes, r.samples.classes);
   EXPECT_EQ(independent_check(out), "");
   const TopologyStats a = topology_stats(input), b = topology_stats(out);
   EXPECT_EQ(b.nonmanifold_edges, 0u);
@@ -217,6 +224,79 @@ TEST(Triangulation, FarTooFewSamplesFailWithTheNeededCount) {
   }
 }
 
+PipelineOptions relaxed_options(std::size_t n, int iterations) {
+  PipelineOptions options = remesh_options(n);
+  options.triangulation.relax_iterations = iterations;
+  return options;
+}
+
+class RelaxedShapeRemesh : public ::testing::TestWithParam<ShapeCase> {};
+
+TEST_P(RelaxedShapeRemesh, KeepsTheGuaranteesAndDoesNotLowerTheQuality) {
+  const auto& [shape, n] = GetParam();
+  const TriangleMesh mesh = make_shape(shape);
+  const PipelineResult plain = sample_mesh(mesh, remesh_options(n));
+  const PipelineResult r = sample_mesh(mesh, relaxed_options(n, 5));
+  SCOPED_TRACE(shape + " N=" + std::to_string(n));
+  expect_guarantees(mesh, r);
+  ASSERT_TRUE(r.report.triangulation && plain.report.remesh);
+  const TriangulationStats& s = *r.report.triangulation;
+  EXPECT_FALSE(s.relax_dropped);
+  EXPECT_GT(s.relaxed_vertices, r.samples.size() / 4) << "the relaxation moved few vertices";
+  // The same samples, better shaped triangles.
+  EXPECT_EQ(r.samples.positions, plain.samples.positions);
+  const RemeshQuality &q = *r.report.remesh, &q0 = *plain.report.remesh;
+  EXPECT_GT(q.quality_mean, q0.quality_mean + 0.01);
+  EXPECT_GE(q.angle_min_deg, std::min(q0.angle_min_deg, 20.0) - 1e-9);
+  EXPECT_LT(q.angle_below_30_percent, q0.angle_below_30_percent);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, RelaxedShapeRemesh,
+                         ::testing::Values(ShapeCase{"cube", 1000}, ShapeCase{"torus", 2000},
+                                           ShapeCase{"plate5", 1500}, ShapeCase{"sphere", 1000}),
+                         [](const ::testing::TestParamInfo<ShapeCase>& c) {
+                           return c.param.shape + "_" + std::to_string(c.param.n);
+                         });
+
+TEST(Relaxation, CubeVerticesStayOnTheFacesAndTheEdgesAndCornersDoNotMove) {
+  const PipelineResult r = sample_mesh(make_cube(1.0), relaxed_options(800, 5));
+  ASSERT_TRUE(r.remesh.has_value());
+  const auto& p = r.remesh->positions;
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_NEAR(p[i].cwiseAbs().maxCoeff(), 0.5, 1e-9) << "vertex " << i << " left the cube";
+    const int on_faces = (std::abs(std::abs(p[i].x()) - 0.5) < 1e-9) +
+                         (std::abs(std::abs(p[i].y()) - 0.5) < 1e-9) +
+                         (std::abs(std::abs(p[i].z()) - 0.5) < 1e-9);
+    if (p[i] == r.samples.positions[i]) continue;
+    ++moved;
+    EXPECT_EQ(on_faces, 1) << "a vertex moved onto or along a cube edge: " << i;
+  }
+  EXPECT_GT(moved, p.size() / 3);
+  // A moved vertex gets the remesh's normal there: a face normal of the cube.
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p[i] == r.samples.positions[i]) continue;
+    EXPECT_NEAR(r.remesh_vertices.normals[i].cwiseAbs().maxCoeff(), 1.0, 1e-6) << i;
+  }
+}
+
+TEST(Relaxation, SameSeedSameRelaxedRemeshAndZeroPassesIsTheUnrelaxedOne) {
+  const TriangleMesh mesh = make_shape("plate2");
+  const PipelineResult a = sample_mesh(mesh, relaxed_options(600, 3));
+  const PipelineResult b = sample_mesh(mesh, relaxed_options(600, 3));
+  ASSERT_TRUE(a.remesh && b.remesh);
+  EXPECT_EQ(a.remesh->triangles, b.remesh->triangles);
+  EXPECT_EQ(a.remesh->positions, b.remesh->positions);
+  const PipelineResult zero = sample_mesh(mesh, relaxed_options(600, 0));
+  const PipelineResult plain = sample_mesh(mesh, remesh_options(600));
+  ASSERT_TRUE(zero.remesh && plain.remesh);
+  EXPECT_EQ(zero.remesh->positions, plain.remesh->positions);
+  EXPECT_EQ(zero.remesh->triangles, plain.remesh->triangles);
+  EXPECT_EQ(zero.report.triangulation->relaxed_vertices, 0u);
+  EXPECT_EQ(zero.remesh_vertices.positions, zero.samples.positions);
+  EXPECT_NE(a.remesh->positions, plain.remesh->positions);
+}
+
 TEST(MeasureRemesh, IdenticalMeshHasZeroDistanceAndKnownQuality) {
   const TriangleMesh cube = make_cube(1.0);
   const RemeshQuality q = measure_remesh(cube, cube);
@@ -331,6 +411,22 @@ INSTANTIATE_TEST_SUITE_P(
       std::replace(name.begin(), name.end(), '-', '_');
       return name + "_" + std::to_string(c.param.n);
     });
+
+TEST(Relaxation, FandiskAtThousandKeepsItsCreasesAndImprovesTheTriangles) {
+  BLUENOISE_REQUIRE_SHARED_MESHES();
+  const auto path = shared_mesh("fandisk.obj");
+  const TriangleMesh input = repair_mesh(read_mesh(path).mesh, "fandisk.obj", {}).mesh;
+  const PipelineResult plain = sample_file(path, remesh_options(1000));
+  const PipelineResult r = sample_file(path, relaxed_options(1000, 5));
+  expect_guarantees(input, r);
+  ASSERT_TRUE(r.report.triangulation && plain.report.triangulation);
+  EXPECT_GE(r.report.triangulation->feature_edges, r.report.sample_classes[1]);
+  const RemeshQuality &q = *r.report.remesh, &q0 = *plain.report.remesh;
+  EXPECT_GT(q.quality_mean, q0.quality_mean + 0.03);
+  EXPECT_GT(q.angle_min_deg, q0.angle_min_deg);
+  EXPECT_LT(q.angle_below_30_percent, q0.angle_below_30_percent);
+  EXPECT_LE(q.hausdorff_percent, q0.hausdorff_percent * 1.1);
+}
 
 TEST(Triangulation, FandiskAtThousandKeepsItsCreases) {
   BLUENOISE_REQUIRE_SHARED_MESHES();

@@ -164,6 +164,16 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
     report.remesh = measure_remesh(mesh, remesh.mesh, options.remesh_measure);
     report.remesh_measure_ms = clock.lap();
     report.triangulation = remesh.stats;
+    result.remesh_vertices = sampled.samples;
+    if (remesh.stats.relaxed_vertices > 0) {
+      const std::vector<Vec3> normals = vertex_normals(remesh.mesh);
+      SampleSet& v = result.remesh_vertices;
+      for (std::size_t i = 0; i < v.size(); ++i)
+        if (remesh.mesh.positions[i] != v.positions[i]) {
+          v.positions[i] = remesh.mesh.positions[i];
+          v.normals[i] = normals[i];
+        }
+    }
     result.remesh = std::move(remesh.mesh);
   }
   result.samples = std::move(sampled.samples);

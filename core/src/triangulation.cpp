@@ -16,9 +16,12 @@
 #include <utility>
 
 #include "bluenoise/subdivision.h"
+#include "triangle_tree.h"
 
 namespace bluenoise {
 namespace {
+
+using detail::TriangleTree;
 
 constexpr Index kNoLabel = std::numeric_limits<Index>::max();
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -746,6 +749,95 @@ class Flipper {
 };
 
 // ---------------------------------------------------------------------------------------------
+// Tangential relaxation (opt-in: TriangulationOptions::relax_iterations)
+
+/// One Gauss-Seidel pass of tangential Lloyd relaxation over the free vertices of `mesh`, in
+/// index order (deterministic): each moves to the area-weighted centroid of its triangles'
+/// centroids, within its tangent plane, and then onto the nearest point of M_sub (`surface`).
+/// A move is kept only when none of the vertex's triangles turns by more than 30 degrees and
+/// their smallest angle stays at least min(its old value, 20 degrees). Returns the moves kept.
+std::size_t relax_pass(TriangleMesh& mesh, const std::vector<std::vector<std::uint32_t>>& faces,
+                       const std::vector<std::uint8_t>& fixed, const TriangleTree& surface,
+                       std::size_t& rejected) {
+  constexpr double kCosMaxTurn = 0.8660254037844387;  // cos 30 degrees
+  constexpr double kAngleFloor = 20.0 * std::numbers::pi / 180.0;
+  auto& p = mesh.positions;
+  std::size_t moved = 0;
+  for (std::size_t v = 0; v < p.size(); ++v) {
+    if (fixed[v] || faces[v].empty()) continue;
+    Vec3 centroid = Vec3::Zero(), normal = Vec3::Zero();
+    double area = 0.0, old_min = kInf;
+    for (std::uint32_t f : faces[v]) {
+      const Triangle& t = mesh.triangles[f];
+      const Vec3 n = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]);
+      const double a = 0.5 * n.norm();
+      centroid += a * (p[t[0]] + p[t[1]] + p[t[2]]) / 3.0;
+      normal += n;
+      area += a;
+      old_min = std::min(old_min, smallest_angle(p[t[0]], p[t[1]], p[t[2]]));
+    }
+    if (!(area > 0.0) || !(normal.norm() > 0.0)) continue;
+    normal.normalize();
+    Vec3 step = centroid / area - p[v];
+    step -= normal * normal.dot(step);
+    const TriangleTree::Hit hit = surface.nearest(p[v] + step);
+    if (!std::isfinite(hit.squared_distance)) continue;
+    const Vec3 old = p[v];
+    std::vector<Vec3> old_normals;
+    old_normals.reserve(faces[v].size());
+    for (std::uint32_t f : faces[v]) {
+      const Triangle& t = mesh.triangles[f];
+      old_normals.push_back(unit_normal(p[t[0]], p[t[1]], p[t[2]]));
+    }
+    p[v] = hit.point;
+    bool keep = (p[v] - old).squaredNorm() > 0.0;
+    double new_min = kInf;
+    for (std::size_t i = 0; keep && i < faces[v].size(); ++i) {
+      const Triangle& t = mesh.triangles[faces[v][i]];
+      keep = unit_normal(p[t[0]], p[t[1]], p[t[2]]).dot(old_normals[i]) >= kCosMaxTurn;
+      new_min = std::min(new_min, smallest_angle(p[t[0]], p[t[1]], p[t[2]]));
+    }
+    if (keep && new_min >= std::min(old_min, kAngleFloor)) {
+      ++moved;
+    } else {
+      p[v] = old;
+      ++rejected;
+    }
+  }
+  return moved;
+}
+
+/// Relaxes the remesh `mesh` on M_sub (`sub`): `iterations` relaxation passes, each followed by
+/// the Delaunay flips. Fixed: the vertices on feature edges (creases, boundaries) and the
+/// samples classified corner or sharp, so the features stay exactly where the samples put them.
+void relax(TriangleMesh& mesh, const TriangleMesh& sub, const std::vector<Index>& samples,
+           const std::vector<std::uint8_t>& feature_vertex,
+           const std::unordered_set<std::uint64_t>& feature_edges,
+           const TriangulationOptions& options, TriangulationStats& stats) {
+  const std::size_t n = mesh.positions.size();
+  std::vector<std::uint8_t> fixed(n, 0);
+  for (std::size_t i = 0; i < n; ++i) fixed[i] = feature_vertex[samples[i]];
+  for (std::uint64_t e : feature_edges) {
+    fixed[e >> 32] = 1;
+    fixed[e & 0xffffffffu] = 1;
+  }
+  const TriangleTree surface(sub);
+  const double cos_flip = std::cos(options.max_flip_dihedral_deg * std::numbers::pi / 180.0);
+  std::vector<std::uint8_t> moved(n, 0);
+  for (int it = 0; it < options.relax_iterations; ++it) {
+    options.cancel.check();
+    const std::vector<Vec3> before = mesh.positions;
+    const std::size_t kept =
+        relax_pass(mesh, vertex_faces(mesh.triangles, n), fixed, surface, stats.relax_rejected);
+    for (std::size_t v = 0; v < n; ++v)
+      if (mesh.positions[v] != before[v]) moved[v] = 1;
+    if (options.improve) stats.flips += Flipper(mesh, feature_edges, cos_flip).run(options.cancel);
+    if (kept == 0) break;
+  }
+  stats.relaxed_vertices = static_cast<std::size_t>(std::count(moved.begin(), moved.end(), 1));
+}
+
+// ---------------------------------------------------------------------------------------------
 // One attempt on one M_sub
 
 struct Attempt {
@@ -800,6 +892,17 @@ Attempt triangulate_once(const TriangleMesh& sub, const VertexAdjacency& adjacen
   }
   attempt.failure = verify(r.mesh, reference);  // always, on what is returned
   if (!attempt.failure.empty()) return attempt;
+  if (options.relax_iterations > 0) {
+    TriangleMesh relaxed = r.mesh;
+    TriangulationStats relaxed_stats = r.stats;
+    relax(relaxed, sub, samples, feature_vertex, dual.feature_edges, options, relaxed_stats);
+    if (verify(relaxed, reference).empty()) {  // a relaxation that broke a check is dropped
+      r.mesh = std::move(relaxed);
+      r.stats = relaxed_stats;
+    } else {
+      r.stats.relax_dropped = true;
+    }
+  }
   std::unordered_set<std::uint64_t> edges;
   for (const Triangle& t : r.mesh.triangles)
     for (int i = 0; i < 3; ++i) edges.insert(edge_key(t[i], t[(i + 1) % 3]));
@@ -865,120 +968,6 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
 // Measurements
 
 namespace {
-
-/// Closest point on triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).
-Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  const double denom = 1.0 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
-
-/// AABB tree over a mesh's triangles for nearest-point queries. Immutable after construction.
-class TriangleTree {
- public:
-  explicit TriangleTree(const TriangleMesh& mesh) : mesh_(mesh) {
-    order_.resize(mesh.triangles.size());
-    std::iota(order_.begin(), order_.end(), 0u);
-    centroids_.resize(order_.size());
-    for (std::size_t f = 0; f < order_.size(); ++f) {
-      const auto& t = mesh.triangles[f];
-      centroids_[f] = (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0;
-    }
-    if (order_.empty()) return;
-    nodes_.emplace_back();
-    build_into(0, 0, static_cast<std::uint32_t>(order_.size()));
-  }
-
-  struct Hit {
-    double squared_distance = kInf;
-    std::uint32_t face = 0;
-  };
-
-  [[nodiscard]] Hit nearest(const Vec3& p) const {
-    Hit hit;
-    if (nodes_.empty()) return hit;
-    std::vector<std::uint32_t> stack{0};
-    while (!stack.empty()) {
-      const Node& node = nodes_[stack.back()];
-      stack.pop_back();
-      if (node.box.squaredExteriorDistance(p) >= hit.squared_distance) continue;
-      if (node.count > 0) {
-        for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
-          const auto& t = mesh_.triangles[order_[i]];
-          const Vec3 q = closest_on_triangle(p, mesh_.positions[t[0]], mesh_.positions[t[1]],
-                                             mesh_.positions[t[2]]);
-          const double d = (q - p).squaredNorm();
-          if (d < hit.squared_distance) hit = {d, order_[i]};
-        }
-        continue;
-      }
-      const double dl = nodes_[node.first].box.squaredExteriorDistance(p);
-      const double dr = nodes_[node.first + 1].box.squaredExteriorDistance(p);
-      if (dl < dr) {
-        stack.push_back(node.first + 1);
-        stack.push_back(node.first);
-      } else {
-        stack.push_back(node.first);
-        stack.push_back(node.first + 1);
-      }
-    }
-    return hit;
-  }
-
- private:
-  struct Node {
-    Eigen::AlignedBox3d box;
-    std::uint32_t first = 0;  // leaf: first triangle in order_; inner: left child (right = +1)
-    std::uint32_t count = 0;  // leaf: triangles; inner: 0
-  };
-
-  void build_into(std::uint32_t slot, std::uint32_t begin, std::uint32_t end) {
-    Eigen::AlignedBox3d box, centres;
-    for (std::uint32_t i = begin; i < end; ++i) {
-      for (Index v : mesh_.triangles[order_[i]]) box.extend(mesh_.positions[v]);
-      centres.extend(centroids_[order_[i]]);
-    }
-    nodes_[slot].box = box;
-    if (end - begin <= 4) {
-      nodes_[slot].first = begin;
-      nodes_[slot].count = end - begin;
-      return;
-    }
-    Eigen::Index axis = 0;
-    centres.sizes().maxCoeff(&axis);
-    const std::uint32_t mid = begin + (end - begin) / 2;
-    std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
-                     [&](std::uint32_t x, std::uint32_t y) {
-                       return centroids_[x][axis] < centroids_[y][axis];
-                     });
-    const auto children = static_cast<std::uint32_t>(nodes_.size());
-    nodes_.resize(nodes_.size() + 2);
-    build_into(children, begin, mid);
-    build_into(children + 1, mid, end);
-    nodes_[slot].first = children;
-    nodes_[slot].count = 0;
-  }
-
-  const TriangleMesh& mesh_;
-  std::vector<std::uint32_t> order_;
-  std::vector<Vec3> centroids_;
-  std::vector<Node> nodes_;
-};
 
 /// The vertices, plus about `budget` points spread over the triangles in proportion to area
 /// (error diffusion on the counts, splitmix barycentric coordinates: deterministic).

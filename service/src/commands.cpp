@@ -33,6 +33,7 @@ struct SampleArgs {
   std::size_t target = 1000;
   std::string output;
   std::string mesh_out;  ///< --mesh-out: the triangulation of the samples (SPEC 2.7)
+  int relax = 0;         ///< --relax: relaxation passes of the remesh (0: vertices = samples)
   std::uint64_t seed = 0;
   bool exact = false;
   bool uniform = false;
@@ -83,7 +84,10 @@ int run_sample(const SampleArgs& args) {
                                         "': the remesh is written as .ply, .obj or .off");
     if (std::filesystem::path(args.mesh_out) == std::filesystem::path(args.output))
       throw Error(ErrorCode::Usage, "--mesh-out must differ from -o ('" + args.output + "')");
+  } else if (args.relax > 0) {
+    throw Error(ErrorCode::Usage, "--relax shapes the remesh: it needs --mesh-out");
   }
+  options.triangulation.relax_iterations = args.relax;
 
   std::optional<tbb::global_control> threads;
   if (args.threads > 0)
@@ -117,7 +121,7 @@ int run_sample(const SampleArgs& args) {
   const auto start = std::chrono::steady_clock::now();
   const PlyEncoding encoding = args.ascii ? PlyEncoding::Ascii : PlyEncoding::BinaryLittleEndian;
   write_samples_ply(args.output, result.samples, encoding);
-  if (result.remesh) write_mesh(args.mesh_out, *result.remesh, &result.samples, encoding);
+  if (result.remesh) write_mesh(args.mesh_out, *result.remesh, &result.remesh_vertices, encoding);
   report.timings.write =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   report.peak_rss_bytes = peak_rss_bytes();
@@ -177,6 +181,11 @@ int run_command_line(int argc, char** argv) {
   sample_cmd->add_flag("--uniform", sample.uniform, "No classification: constant radius");
   sample_cmd->add_option("--mesh-out", sample.mesh_out,
                          "Also triangulate the samples into this mesh (.ply, .obj or .off)");
+  sample_cmd
+      ->add_option("--relax", sample.relax,
+                   "Relax the remesh K times along the surface (0: its vertices are the samples; "
+                   "creases, boundaries and corners never move)")
+      ->check(CLI::Range(0, kMaxRelaxIterations));
   sample_cmd->add_option("--report", sample.report, "Write a JSON report here");
   sample_cmd->add_option("--geodesic", sample.geodesic, "Geodesic distance")
       ->check(CLI::IsMember({"dijkstra", "fmm"}));

@@ -157,7 +157,7 @@ JobSpec parse_job(std::string_view bytes, std::string_view file_name, const JobL
 
   {
     const ObjectReader outputs = top.object("outputs");
-    outputs.allow_only({"samples", "mesh", "ascii"});
+    outputs.allow_only({"samples", "mesh", "mesh_relax", "ascii"});
     job.samples_out = outputs.string("samples");
     check_relative_path(job.samples_out, source, "outputs.samples");
     if (!ends_with_ply(job.samples_out))
@@ -171,6 +171,10 @@ JobSpec parse_job(std::string_view bytes, std::string_view file_name, const JobL
         outputs.fail("mesh", "must end in \".ply\", \".obj\" or \".off\", not " +
                                  describe_value(json(job.mesh_out)));
     }
+    job.mesh_relax =
+        static_cast<int>(outputs.optional_integer("mesh_relax", 0, kMaxRelaxIterations).value_or(0));
+    if (job.mesh_relax > 0 && job.mesh_out.empty())
+      outputs.fail("mesh_relax", "shapes the remesh: it needs outputs.mesh");
     job.ascii = outputs.optional_bool("ascii").value_or(false);
   }
 
@@ -198,6 +202,7 @@ PipelineOptions pipeline_options(const JobSpec& job) {
     options.subdivision = SubdivisionMode::Auto;
   }
   options.triangulate = !job.mesh_out.empty();
+  options.triangulation.relax_iterations = job.mesh_relax;
   return options;
 }
 

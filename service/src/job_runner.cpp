@@ -273,7 +273,7 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
                        {"sha256", sha256_hex(ply)}});
     if (sampled.remesh) {
       const std::string mesh =
-          mesh_file_bytes(job.mesh_out, *sampled.remesh, &sampled.samples, encoding);
+          mesh_file_bytes(job.mesh_out, *sampled.remesh, &sampled.remesh_vertices, encoding);
       fs.write_atomic(
           prepare_output(fs, config.output_root, job.mesh_out, file_name + ": outputs.mesh"), mesh,
           false);

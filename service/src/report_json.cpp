@@ -28,7 +28,10 @@ nlohmann::json triangulation_json(const TriangulationStats& s) {
           {"edges_unzipped", s.edges_unzipped},
           {"orphans_inserted", s.orphans_inserted},
           {"flips", s.flips},
-          {"feature_edges", s.feature_edges}};
+          {"feature_edges", s.feature_edges},
+          {"relaxed_vertices", s.relaxed_vertices},
+          {"relax_rejected", s.relax_rejected},
+          {"relax_dropped", s.relax_dropped}};
 }
 
 }  // namespace
@@ -127,7 +130,10 @@ nlohmann::json report_to_json(const SamplingReport& r) {
     report["remesh"] = remesh_quality_to_json(*r.remesh);
     report["remesh"]["measure_ms"] = r.remesh_measure_ms;
   }
-  if (r.triangulation) report["triangulation"] = triangulation_json(*r.triangulation);
+  if (r.triangulation) {
+    report["triangulation"] = triangulation_json(*r.triangulation);
+    report["triangulation"]["relax_iterations"] = o.triangulation.relax_iterations;
+  }
   return report;
 }
 

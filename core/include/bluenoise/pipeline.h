@@ -103,9 +103,13 @@ struct SamplingReport {
 struct PipelineResult {
   SampleSet samples;
   SamplingReport report;
-  /// With options.triangulate: the remesh; its vertex i is sample i, so
-  /// write_mesh(path, *remesh, &samples) carries the sample properties.
+  /// With options.triangulate: the remesh; its vertex i is sample i.
   std::optional<TriangleMesh> remesh;
+  /// With options.triangulate: the remesh's vertex properties, for
+  /// write_mesh(path, *remesh, &remesh_vertices): the samples, except that a vertex moved by
+  /// the relaxation (triangulation.relax_iterations) has its new position and the remesh's
+  /// vertex normal there. Equal to `samples` without relaxation.
+  SampleSet remesh_vertices;
 };
 
 /// Samples an already repaired mesh (or a generated shape). Fills every report field except the

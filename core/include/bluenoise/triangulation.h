@@ -34,10 +34,20 @@
 //   smaller of the two triangles' smallest angles (the Delaunay criterion in the plane) and the
 //   two triangles, before and after, are within max_flip_dihedral_deg of each other (any
 //   dihedral when one triangle is degenerate, but never a fold); a flip never creates an
-//   existing edge nor a vertex with fewer than three triangles. Vertices never move: vertex i
-//   of the output is sample i. (Measured: raising max_flip_dihedral_deg from 12 to 45 degrees
-//   leaves FANDISK's quality at N = 1000 unchanged; the poor triangles come from the sampling
-//   itself, crease samples being about twice as dense as the smooth ones next to them.)
+//   existing edge nor a vertex with fewer than three triangles. By default vertices never
+//   move: vertex i of the output is sample i, at the sample. (Measured: raising
+//   max_flip_dihedral_deg from 12 to 45 degrees leaves FANDISK's quality at N = 1000
+//   unchanged; the poor triangles come from the sampling itself, crease samples being about
+//   twice as dense as the smooth ones next to them.)
+// - Relaxation (opt-in, relax_iterations > 0, `--relax K`): for users who want the remesh more
+//   than the exact samples. K Gauss-Seidel passes of tangential Lloyd relaxation, each followed
+//   by the flips: a smooth vertex on no crease or boundary edge moves to the area-weighted
+//   centroid of its triangles within its tangent plane and then onto the nearest point of
+//   M_sub (the input surface: midpoint subdivision does not move it). A move that turns one of
+//   its triangles by more than 30 degrees, or lowers their smallest angle below min(old, 20
+//   degrees), is undone. Crease, boundary, corner and sharp samples stay where they are, so
+//   the features are kept exactly; the relaxed mesh is verified like the unrelaxed one, and
+//   dropped (relax_dropped) if it fails a check.
 // - Cost: the two labelling sweeps are label-correcting Dijkstra with a bucket queue, linear in
 //   practice; M_sub's topology is counted from its adjacency, not with topology_stats().
 // - Verification, always, at the end: every sample is a vertex; edge- and vertex-manifold;
@@ -67,6 +77,10 @@ namespace bluenoise {
 /// 1e-3 is a triangle whose smallest angle is about 0.03 degrees).
 inline constexpr double kDegenerateQuality = 1e-3;
 
+/// The most relaxation passes a caller may ask for (`--relax`, outputs.mesh_relax); the gain
+/// stops after about 5 (bench/results/triangulation.md).
+inline constexpr int kMaxRelaxIterations = 100;
+
 struct TriangulationOptions {
   /// Crease edges of M_sub: dihedral angle (between face normals) at least this, in degrees,
   /// with both endpoints classified sharp or corner. 25 is just under the classifier's sharp
@@ -76,6 +90,9 @@ struct TriangulationOptions {
   double max_flip_dihedral_deg = 12.0;
   bool improve = true;      ///< run the Delaunay edge flips
   int max_refinements = 2;  ///< 1-to-4 refinements of M_sub tried when the dual fails a check
+  /// Passes of tangential relaxation after the flips (0: off, vertex i stays at sample i).
+  /// Moves the smooth vertices that are on no crease or boundary edge and lie on M_sub.
+  int relax_iterations = 0;
   CancelFlag cancel{};
 };
 
@@ -90,10 +107,14 @@ struct TriangulationStats {
   std::size_t orphans_inserted = 0;   ///< samples in no dual triangle, inserted by a 1-to-3 split
   std::size_t flips = 0;              ///< edge flips done by the quality pass
   std::size_t feature_edges = 0;      ///< output edges that follow a crease or a boundary
+  std::size_t relaxed_vertices = 0;   ///< vertices the relaxation moved off their sample
+  std::size_t relax_rejected = 0;     ///< relaxation moves undone (a fold or a worse angle)
+  bool relax_dropped = false;         ///< the relaxed mesh failed a check; the unrelaxed one kept
 };
 
 struct TriangulationResult {
-  TriangleMesh mesh;  ///< vertex i is sample i (positions copied from M_sub)
+  /// Vertex i is sample i: at the sample's position, or moved along M_sub by the relaxation.
+  TriangleMesh mesh;
   TriangulationStats stats;
 };
 

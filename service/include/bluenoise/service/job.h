@@ -34,6 +34,7 @@ struct JobSpec {
   bool ascii = false;                     ///< outputs.ascii: ASCII PLY
   std::string samples_out;                ///< relative to output_root
   std::string mesh_out;                   ///< "" when not asked for
+  int mesh_relax = 0;                     ///< outputs.mesh_relax: relaxation passes
   double timeout_s = 600.0;
 };
 
