@@ -3,56 +3,21 @@
 // with the quality measures of a point set on a mesh (ours or a peer tool's).
 #include <CLI/CLI.hpp>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
-#include <exception>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
+#include "bench_main.h"
 #include "bluenoise/analysis.h"
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_io.h"
 #include "bluenoise/mesh_repair.h"
+#include "bluenoise/service/report_json.h"  // quality_report_to_json: nulls for infinities
 
 namespace {
-
-/// JSON has no infinity: undefined or unbounded distances are written as null.
-nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
-
-nlohmann::json to_json(const bluenoise::QualityReport& r) {
-  return {
-      {"count", r.count},
-      {"area", number(r.area)},
-      {"bbox_diagonal", number(r.bbox_diagonal)},
-      {"spacing", number(r.spacing)},
-      {"d_min_euclidean", number(r.d_min_euclidean)},
-      {"rho_euclidean", number(r.rho_euclidean)},
-      {"mean_nn_euclidean", number(r.mean_nn_euclidean)},
-      {"d_min_geodesic", number(r.d_min_geodesic)},
-      {"rho_geodesic", number(r.rho_geodesic)},
-      {"mean_nn_geodesic", number(r.mean_nn_geodesic)},
-      {"isolated_points", r.isolated_points},
-      {"coverage", number(r.coverage)},
-      {"radius_ratio_min", r.radius_ratio_min ? number(*r.radius_ratio_min) : nlohmann::json()},
-      {"radius_violations",
-       r.radius_ratio_min ? nlohmann::json(r.radius_violations) : nlohmann::json()},
-      {"feature_edges", r.feature_edges},
-      {"crease_chains", r.crease_chains},
-      {"crease_length", number(r.crease_length)},
-      {"crease_points", r.crease_points},
-      {"corners", r.corners},
-      {"corners_hit", r.corners_hit},
-      {"feature_gap_max", number(r.feature_gap_max)},
-      {"feature_gap_mean", number(r.feature_gap_mean)},
-      {"reference_vertices", r.reference_vertices},
-      {"reference_edge", number(r.reference_edge)},
-      {"snap_max", number(r.snap_max)},
-      {"snap_mean", number(r.snap_mean)},
-  };
-}
 
 int run(int argc, char** argv) {
   CLI::App app{"Quality measures of a point set on a mesh (one JSON line on stdout)",
@@ -108,7 +73,7 @@ int run(int argc, char** argv) {
       {"radius_tolerance", options.radius_tolerance},
       {"mesh_vertices", repaired.mesh.positions.size()},
       {"mesh_triangles", repaired.mesh.triangles.size()}};
-  out.update(to_json(report));
+  out.update(bluenoise::quality_report_to_json(report));
   if (target) {
     out["target"] = *target;
     out["count_error"] = (static_cast<double>(report.count) - static_cast<double>(*target)) /
@@ -124,13 +89,5 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const bluenoise::Error& e) {
-    std::cerr << "bluenoise-quality: " << e.what() << '\n';
-    return e.exit_code();
-  } catch (const std::exception& e) {
-    std::cerr << "bluenoise-quality: internal error: " << e.what() << '\n';
-    return 70;
-  }
+  return bluenoise::bench::guarded_main("bluenoise-quality", run, argc, argv);
 }

@@ -5,10 +5,10 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <exception>
 #include <iostream>
 #include <string>
 
+#include "bench_main.h"
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_io.h"
 #include "bluenoise/mesh_repair.h"
@@ -59,13 +59,5 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const bluenoise::Error& e) {
-    std::cerr << "bluenoise-refine: " << e.what() << '\n';
-    return e.exit_code();
-  } catch (const std::exception& e) {
-    std::cerr << "bluenoise-refine: internal error: " << e.what() << '\n';
-    return 70;
-  }
+  return bluenoise::bench::guarded_main("bluenoise-refine", run, argc, argv);
 }

@@ -10,7 +10,8 @@
 # TRI_RUNS (3 timed runs per case, medians reported), TRI_NS ("1000 10000"), TRI_MESHES
 # ("fandisk.obj rocker-arm.obj socket.off"), CGAL_BUILD_DIR (/tmp/bluenoise-cgal-build),
 # CGAL_MODE (constrain | protect, see peers/cgal/cgal_remesh.cpp), FEATURE_ANGLE (25, the
-# default TriangulationOptions::feature_angle_deg).
+# default TriangulationOptions::feature_angle_deg), TRI_RELAX (5: our remesh is also made with
+# --relax 5, the opt-in tangential relaxation; 0 skips those runs).
 # Installs libcgal-dev with apt-get when missing (never part of the project build), builds
 # bench/peers/cgal, and writes OUTDIR/json/*.json, the remeshes OUTDIR/{ours,cgal}_*.off and
 # bench/results/triangulation.md. Both remeshes are measured by the same measure_remesh().
@@ -24,6 +25,7 @@ read -r -a meshes <<<"${TRI_MESHES:-fandisk.obj rocker-arm.obj socket.off}"
 cgal_build="${CGAL_BUILD_DIR:-/tmp/bluenoise-cgal-build}"
 cgal_mode="${CGAL_MODE:-constrain}"
 angle="${FEATURE_ANGLE:-25}"
+relax="${TRI_RELAX:-5}"
 remesh="${BLUENOISE_REMESH:-$bench_build/bench/bluenoise-remesh}"
 if [[ ! -x "$remesh" ]]; then
   bench_say "bluenoise-remesh not found at $remesh (cmake --build $bench_build --target bluenoise-remesh)"
@@ -58,8 +60,13 @@ for m in "${meshes[@]}"; do
       bench_say "$name N=$n ours run $i"
       "$remesh" sample "$in" -n "$n" --seed 0 --threads "$BN_THREADS" \
         -o "$outdir/ours_${name}_$n.off" >"$outdir/json/ours_${name}_${n}_$i.json"
+      if ((relax > 0)); then
+        bench_say "$name N=$n ours --relax $relax run $i"
+        "$remesh" sample "$in" -n "$n" --seed 0 --threads "$BN_THREADS" --relax "$relax" \
+          -o "$outdir/relaxed_${name}_$n.off" >"$outdir/json/relaxed_${name}_${n}_$i.json"
+      fi
     done
-    v="$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["output"]["V"])' \
+    v="$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["output"]["vertices"])' \
       "$outdir/json/ours_${name}_${n}_1.json")"
     bench_say "$name N=$n CGAL at $v vertices"
     "$cgal" "$outdir/meshes/$name.off" "$outdir/cgal_${name}_$n.off" "$v" "$angle" 5 "$cgal_mode" \
@@ -69,42 +76,47 @@ for m in "${meshes[@]}"; do
 done
 
 python3 - "$outdir" "$BN_RESULTS/triangulation.md" "$started" "$load_before" "$(bench_loadavg)" \
-  "$runs" "$cgal_mode" "$angle" "${ns[*]}" "${meshes[*]}" <<'PY'
+  "$runs" "$cgal_mode" "$angle" "${ns[*]}" "${meshes[*]}" "$relax" "$(basename "$bench_build")" <<'PY'
 import glob, json, os, statistics, sys
-out, md, started, load0, load1, runs, mode, angle, ns, meshes = sys.argv[1:11]
+out, md, started, load0, load1, runs, mode, angle, ns, meshes, relax, build = sys.argv[1:13]
 ns = ns.split(); meshes = [m.rsplit('.', 1)[0] for m in meshes.split()]
 J = lambda p: json.load(open(p))
-rows, timing, checks = [], [], []
+rows, timing, checks, targets = [], [], [], {}
 fig = [('quality_mean', 'mean Q', True), ('quality_min', 'min Q', True),
        ('angle_min_deg', 'min angle', True), ('angle_mean_deg', 'mean smallest angle', True),
        ('angle_below_30_percent', '% < 30°', False), ('hausdorff_percent', 'Hausdorff %diag', False)]
 for m in meshes:
     for n in ns:
         ours = [J(p) for p in sorted(glob.glob(f'{out}/json/ours_{m}_{n}_*.json'))]
+        relaxed = [J(p) for p in sorted(glob.glob(f'{out}/json/relaxed_{m}_{n}_*.json'))]
         o = ours[0]
         c = J(f'{out}/json/cgalq_{m}_{n}.json'); cr = J(f'{out}/json/cgal_{m}_{n}.json')
-        med = lambda k: statistics.median(r['ms'][k] for r in ours)
-        tri, smp = med('triangulate'), med('sample')
+        med = lambda runs_, k: statistics.median(r['ms'][k] for r in runs_)
+        tri, smp = med(ours, 'triangulate'), med(ours, 'sample')
+        rtri = f"{med(relaxed, 'triangulate'):.0f} ({100*med(relaxed, 'triangulate')/med(relaxed, 'sample'):.0f}%)" if relaxed else '-'
         timing.append(f"| {m} | {n} | {o['samples']} | {o['subdivided_vertices']} | {smp:.0f} | {tri:.0f} | "
-                      f"{100*tri/smp:.0f}% | {med('measure'):.0f} | {cr['ms']:.0f} |")
-        for who, q in (('ours', o), ('CGAL', c)):
+                      f"{100*tri/smp:.0f}% | {rtri} | {med(ours, 'measure'):.0f} | {cr['ms']:.0f} |")
+        variants = [('ours', o)] + ([(f'ours, --relax {relax}', relaxed[0])] if relaxed else [])
+        for who, q in variants + [('CGAL', c)]:
             i, u = q['input'], q['output']
-            rows.append(f"| {m} | {n} | {who} | {u['V']} | {u['E']} | {u['F']} | {u['boundary_loops']} | "
-                        f"{i['euler']} / {u['euler']} | {i['genus']} / {u['genus']} | "
+            rows.append(f"| {m} | {n} | {who} | {u['vertices']} | {u['edges']} | {u['triangles']} | {u['boundary_loops']} | "
+                        f"{i['euler_characteristic']} / {u['euler_characteristic']} | {i['genus']} / {u['genus']} | "
                         f"{'yes' if q['meets_guarantees'] else 'NO'} | {q['quality_min']:.3f} | "
                         f"{q['quality_mean']:.3f} | {q['angle_min_deg']:.1f} | {q['angle_mean_deg']:.1f} | "
                         f"{q['angle_below_30_percent']:.1f} | {q['hausdorff_percent']:.3f} |")
-        for k, label, higher in fig:
-            a, b = o[k], c[k]
-            ok = a >= 0.9 * b if higher else a <= 1.1 * b + 1e-12
-            checks.append(f"| {m} | {n} | {label} | {a:.3f} | {b:.3f} | {'ok' if ok else 'WORSE by more than 10%'} |")
-        if m == 'fandisk' and n == '1000':
-            targets = [('mean Q ≥ 0.85', o['quality_mean'] >= 0.85, f"{o['quality_mean']:.3f}"),
-                       ('smallest angle ≥ 20°', o['angle_min_deg'] >= 20, f"{o['angle_min_deg']:.1f}°"),
-                       ('< 5% of triangles with an angle < 30°', o['angle_below_30_percent'] < 5,
-                        f"{o['angle_below_30_percent']:.1f}%"),
-                       ('Hausdorff ≤ 0.5% of the diagonal', o['hausdorff_percent'] <= 0.5,
-                        f"{o['hausdorff_percent']:.3f}%")]
+        for who, q in variants:
+            for k, label, higher in fig:
+                a, b = q[k], c[k]
+                ok = a >= 0.9 * b if higher else a <= 1.1 * b + 1e-12
+                checks.append(f"| {m} | {n} | {who} | {label} | {a:.3f} | {b:.3f} | {'ok' if ok else 'WORSE by more than 10%'} |")
+            if m == 'fandisk' and n == '1000':
+                targets[who] = [
+                    ('mean Q ≥ 0.85', q['quality_mean'] >= 0.85, f"{q['quality_mean']:.3f}"),
+                    ('smallest angle ≥ 20°', q['angle_min_deg'] >= 20, f"{q['angle_min_deg']:.1f}°"),
+                    ('< 5% of triangles with an angle < 30°', q['angle_below_30_percent'] < 5,
+                     f"{q['angle_below_30_percent']:.1f}%"),
+                    ('Hausdorff ≤ 0.5% of the diagonal', q['hausdorff_percent'] <= 0.5,
+                     f"{q['hausdorff_percent']:.3f}%")]
 with open(md, 'w') as f:
     f.write(f"""# Triangulation of the samples (issue 3)
 
@@ -112,11 +124,13 @@ Generated by `bench/run_triangulation.sh` on {started} (load average before {loa
 {runs} timed runs per case (seed 0), medians. Command:
 
 ```sh
-BLUENOISE_BUILD=build-tri bench/run_triangulation.sh /tmp/bluenoise-bench/triangulation
+BLUENOISE_BUILD={build} bench/run_triangulation.sh /tmp/bluenoise-bench/triangulation
 ```
 
 Ours: `bluenoise-remesh sample MESH -n N --seed 0 --threads 2` (sample_file with
-`triangulate = true`, default options: feature angle {angle}°). CGAL: CGAL 5.5
+`triangulate = true`, default options: feature angle {angle}°; the vertices are the samples), and
+the same with `--relax {relax}` (`bluenoise sample --relax {relax}`: {relax} passes of tangential
+relaxation of the smooth vertices along the surface, creases, boundaries and corners fixed). CGAL: CGAL 5.5
 `isotropic_remeshing` (5 iterations, mode `{mode}`: sharp edges at the same {angle}° detected by
 `detect_sharp_edges`, plus the borders, constrained; corners fixed; see
 `bench/peers/cgal/cgal_remesh.cpp`), target edge length searched until the vertex count is within
@@ -126,8 +140,8 @@ the vertices.
 
 ## Time: triangulation stage against the sampling stage (target ≤ 50%)
 
-| mesh | N | samples | M_sub vertices | sample ms | triangulate ms | ratio | measure ms | CGAL ms (kept run) |
-|---|---|---|---|---|---|---|---|---|
+| mesh | N | samples | M_sub vertices | sample ms | triangulate ms | ratio | triangulate ms with --relax (ratio) | measure ms | CGAL ms (kept run) |
+|---|---|---|---|---|---|---|---|---|---|
 """ + "\n".join(timing) + """
 
 ## Topology and quality
@@ -141,14 +155,15 @@ manifold, consistently oriented like the input, no duplicate or degenerate trian
 
 ## FANDISK at N = 1,000: the issue's targets
 
-| target | met | ours |
-|---|---|---|
-""" + "\n".join(f"| {t} | {'yes' if ok else 'NO'} | {v} |" for t, ok, v in targets) + """
+| target | """ + " | ".join(f"{w}: met | {w}" for w in targets) + """ |
+|---|""" + "---|---|" * len(targets) + """
+""" + "\n".join("| " + rows_[0][0] + " | " + " | ".join(f"{'yes' if ok else 'NO'} | {v}" for _, ok, v in rows_) + " |"
+               for rows_ in zip(*targets.values())) + """
 
 ## Not worse than CGAL by more than 10%
 
-| mesh | N | figure | ours | CGAL | verdict |
-|---|---|---|---|---|---|
+| mesh | N | ours | figure | ours | CGAL | verdict |
+|---|---|---|---|---|---|---|
 """ + "\n".join(checks) + "\n")
 print(md)
 PY

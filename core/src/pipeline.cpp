@@ -157,6 +157,7 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   if (options.triangulate) {
     TriangulationOptions tri_options = options.triangulation;
     tri_options.cancel = options.sampling.cancel;
+    tri_options.relax_surface = &mesh;  // M_sub's surface, with fewer triangles
     TriangulationResult remesh =
         triangulate_samples(sub.mesh, adjacency, sampled.vertices, classification, tri_options);
     report.timings.triangulate = clock.lap();

@@ -86,10 +86,9 @@ void TriangleTree::build_into(std::uint32_t slot, std::uint32_t begin, std::uint
   Eigen::Index axis = 0;
   centres.sizes().maxCoeff(&axis);
   const std::uint32_t mid = begin + (end - begin) / 2;
-  std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
-                   [&](std::uint32_t x, std::uint32_t y) {
-                     return centroids_[x][axis] < centroids_[y][axis];
-                   });
+  std::nth_element(
+      order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
+      [&](std::uint32_t x, std::uint32_t y) { return centroids_[x][axis] < centroids_[y][axis]; });
   const auto children = static_cast<std::uint32_t>(nodes_.size());
   nodes_.resize(nodes_.size() + 2);
   build_into(children, begin, mid);

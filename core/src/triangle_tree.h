@@ -13,8 +13,7 @@
 namespace bluenoise::detail {
 
 /// Closest point on triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).
-[[nodiscard]] Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b,
-                                       const Vec3& c);
+[[nodiscard]] Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
 
 /// AABB tree over a mesh's triangles for nearest-point queries. Immutable after construction;
 /// keeps a reference to the mesh, which must outlive it. Queries are thread-safe.

@@ -821,7 +821,7 @@ void relax(TriangleMesh& mesh, const TriangleMesh& sub, const std::vector<Index>
     fixed[e >> 32] = 1;
     fixed[e & 0xffffffffu] = 1;
   }
-  const TriangleTree surface(sub);
+  const TriangleTree surface(options.relax_surface != nullptr ? *options.relax_surface : sub);
   const double cos_flip = std::cos(options.max_flip_dihedral_deg * std::numbers::pi / 180.0);
   std::vector<std::uint8_t> moved(n, 0);
   for (int it = 0; it < options.relax_iterations; ++it) {

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -47,11 +46,9 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 /// JSON has no infinity or NaN: undefined values are written as null.
-json number(double x) { return std::isfinite(x) ? json(x) : json(); }
-
 json numbers(const std::vector<double>& xs) {
   json out = json::array();
-  for (double x : xs) out.push_back(number(x));
+  for (double x : xs) out.push_back(json_number(x));
   return out;
 }
 
@@ -59,43 +56,12 @@ double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-json quality_json(const QualityReport& r) {
-  return {
-      {"count", r.count},
-      {"area", number(r.area)},
-      {"bbox_diagonal", number(r.bbox_diagonal)},
-      {"spacing", number(r.spacing)},
-      {"d_min_euclidean", number(r.d_min_euclidean)},
-      {"rho_euclidean", number(r.rho_euclidean)},
-      {"mean_nn_euclidean", number(r.mean_nn_euclidean)},
-      {"d_min_geodesic", number(r.d_min_geodesic)},
-      {"rho_geodesic", number(r.rho_geodesic)},
-      {"mean_nn_geodesic", number(r.mean_nn_geodesic)},
-      {"isolated_points", r.isolated_points},
-      {"coverage", number(r.coverage)},
-      {"radius_ratio_min", r.radius_ratio_min ? number(*r.radius_ratio_min) : json()},
-      {"radius_violations", r.radius_ratio_min ? json(r.radius_violations) : json()},
-      {"feature_edges", r.feature_edges},
-      {"crease_chains", r.crease_chains},
-      {"crease_length", number(r.crease_length)},
-      {"crease_points", r.crease_points},
-      {"corners", r.corners},
-      {"corners_hit", r.corners_hit},
-      {"feature_gap_max", number(r.feature_gap_max)},
-      {"feature_gap_mean", number(r.feature_gap_mean)},
-      {"reference_vertices", r.reference_vertices},
-      {"reference_edge", number(r.reference_edge)},
-      {"snap_max", number(r.snap_max)},
-      {"snap_mean", number(r.snap_mean)},
-  };
-}
-
 json summary_json(const SpectrumSummary& s) {
-  return {{"peak_frequency", number(s.peak_frequency)},
-          {"peak_value", number(s.peak_value)},
-          {"low_frequency_energy", number(s.low_frequency_energy)},
-          {"high_frequency_mean", number(s.high_frequency_mean)},
-          {"anisotropy_beyond_cutoff_db", number(s.anisotropy_beyond_cutoff_db)},
+  return {{"peak_frequency", json_number(s.peak_frequency)},
+          {"peak_value", json_number(s.peak_value)},
+          {"low_frequency_energy", json_number(s.low_frequency_energy)},
+          {"high_frequency_mean", json_number(s.high_frequency_mean)},
+          {"anisotropy_beyond_cutoff_db", json_number(s.anisotropy_beyond_cutoff_db)},
           {"low_band", SpectrumSummary::kLowBand},
           {"cutoff", SpectrumSummary::kCutoff}};
 }
@@ -121,16 +87,16 @@ json run_json(const RunResult& r) {
   json j = {{"file", r.file},
             {"count", r.quality.count},
             {"classes", class_counts(r.cloud)},
-            {"rho_euclidean", number(r.quality.rho_euclidean)},
-            {"rho_geodesic", number(r.quality.rho_geodesic)},
-            {"mean_nn_geodesic", number(r.quality.mean_nn_geodesic)},
-            {"coverage", number(r.quality.coverage)},
+            {"rho_euclidean", json_number(r.quality.rho_euclidean)},
+            {"rho_geodesic", json_number(r.quality.rho_geodesic)},
+            {"mean_nn_geodesic", json_number(r.quality.mean_nn_geodesic)},
+            {"coverage", json_number(r.quality.coverage)},
             {"corners", r.quality.corners},
             {"corners_hit", r.quality.corners_hit},
-            {"feature_gap_max", number(r.quality.feature_gap_max)},
-            {"feature_gap_mean", number(r.quality.feature_gap_mean)},
+            {"feature_gap_max", json_number(r.quality.feature_gap_max)},
+            {"feature_gap_mean", json_number(r.quality.feature_gap_mean)},
             {"radius_ratio_min",
-             r.quality.radius_ratio_min ? number(*r.quality.radius_ratio_min) : json()},
+             r.quality.radius_ratio_min ? json_number(*r.quality.radius_ratio_min) : json()},
             {"spectrum", summary_json(r.spectrum.summary)},
             {"quality_ms", r.quality_ms},
             {"spectrum_ms", r.spectrum_ms}};
@@ -404,14 +370,14 @@ int run_analyze(const AnalyzeArgs& args) {
           {"bin_width", spectrum_options.bin_width},
           {"geodesic_edge_fraction", spectrum_options.geodesic_edge_fraction}}},
         {"counts", {{"total", first.quality.count}, {"classes", class_counts(first.cloud)}}},
-        {"quality", quality_json(first.quality)},
+        {"quality", quality_report_to_json(first.quality)},
         {"runs", runs_json},
         {"runs_mean", runs_mean(runs_json)},
         {"spectrum",
          {{"runs", mean.runs},
           {"sources", mean.sources},
           {"boundary_sources", mean.boundary_sources},
-          {"mean_neighbours", number(mean.mean_neighbours)},
+          {"mean_neighbours", json_number(mean.mean_neighbours)},
           {"reference_vertices", first.spectrum.reference_vertices},
           {"summary", summary_json(s)},
           {"frequency", numbers(mean.radial.frequency)},

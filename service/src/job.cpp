@@ -171,8 +171,8 @@ JobSpec parse_job(std::string_view bytes, std::string_view file_name, const JobL
         outputs.fail("mesh", "must end in \".ply\", \".obj\" or \".off\", not " +
                                  describe_value(json(job.mesh_out)));
     }
-    job.mesh_relax =
-        static_cast<int>(outputs.optional_integer("mesh_relax", 0, kMaxRelaxIterations).value_or(0));
+    job.mesh_relax = static_cast<int>(
+        outputs.optional_integer("mesh_relax", 0, kMaxRelaxIterations).value_or(0));
     if (job.mesh_relax > 0 && job.mesh_out.empty())
       outputs.fail("mesh_relax", "shapes the remesh: it needs outputs.mesh");
     job.ascii = outputs.optional_bool("ascii").value_or(false);

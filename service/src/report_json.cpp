@@ -10,8 +10,6 @@ nlohmann::json class_counts(const std::array<std::size_t, 3>& counts) {
   return {{"corner", counts[0]}, {"sharp", counts[1]}, {"smooth", counts[2]}};
 }
 
-nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
-
 nlohmann::json topology_json(const TopologyStats& t) {
   return {{"vertices", t.vertices},     {"edges", t.edges},
           {"triangles", t.faces},       {"boundary_loops", t.boundary_loops},
@@ -19,7 +17,13 @@ nlohmann::json topology_json(const TopologyStats& t) {
           {"genus", t.genus},           {"euler_characteristic", t.euler_characteristic}};
 }
 
-nlohmann::json triangulation_json(const TriangulationStats& s) {
+}  // namespace
+
+nlohmann::json json_number(double x) {
+  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json();
+}
+
+nlohmann::json triangulation_stats_to_json(const TriangulationStats& s) {
   return {{"refinements", s.refinements},
           {"flap_splits", s.flap_splits},
           {"merged_duplicates", s.merged_duplicates},
@@ -34,8 +38,6 @@ nlohmann::json triangulation_json(const TriangulationStats& s) {
           {"relax_dropped", s.relax_dropped}};
 }
 
-}  // namespace
-
 nlohmann::json remesh_quality_to_json(const RemeshQuality& q) {
   return {{"input", topology_json(q.input)},
           {"output", topology_json(q.output)},
@@ -43,16 +45,16 @@ nlohmann::json remesh_quality_to_json(const RemeshQuality& q) {
           {"inconsistent_edges", q.inconsistent_edges},
           {"duplicate_triangles", q.duplicate_triangles},
           {"degenerate_triangles", q.degenerate_triangles},
-          {"orientation_agreement", number(q.orientation_agreement)},
-          {"quality_min", number(q.quality_min)},
-          {"quality_mean", number(q.quality_mean)},
-          {"angle_min_deg", number(q.angle_min_deg)},
-          {"angle_mean_deg", number(q.angle_mean_deg)},
-          {"angle_below_30_percent", number(q.angle_below_30_percent)},
-          {"hausdorff_percent", number(q.hausdorff_percent)},
-          {"hausdorff_to_input_percent", number(q.hausdorff_to_input_percent)},
-          {"hausdorff_to_remesh_percent", number(q.hausdorff_to_remesh_percent)},
-          {"mean_distance_percent", number(q.mean_distance_percent)},
+          {"orientation_agreement", json_number(q.orientation_agreement)},
+          {"quality_min", json_number(q.quality_min)},
+          {"quality_mean", json_number(q.quality_mean)},
+          {"angle_min_deg", json_number(q.angle_min_deg)},
+          {"angle_mean_deg", json_number(q.angle_mean_deg)},
+          {"angle_below_30_percent", json_number(q.angle_below_30_percent)},
+          {"hausdorff_percent", json_number(q.hausdorff_percent)},
+          {"hausdorff_to_input_percent", json_number(q.hausdorff_to_input_percent)},
+          {"hausdorff_to_remesh_percent", json_number(q.hausdorff_to_remesh_percent)},
+          {"mean_distance_percent", json_number(q.mean_distance_percent)},
           {"hausdorff_points", q.hausdorff_points},
           {"meets_guarantees", q.meets_guarantees()}};
 }
@@ -131,10 +133,43 @@ nlohmann::json report_to_json(const SamplingReport& r) {
     report["remesh"]["measure_ms"] = r.remesh_measure_ms;
   }
   if (r.triangulation) {
-    report["triangulation"] = triangulation_json(*r.triangulation);
+    report["triangulation"] = triangulation_stats_to_json(*r.triangulation);
     report["triangulation"]["relax_iterations"] = o.triangulation.relax_iterations;
   }
   return report;
+}
+
+nlohmann::json quality_report_to_json(const QualityReport& r) {
+  return {
+      {"count", r.count},
+      {"area", json_number(r.area)},
+      {"bbox_diagonal", json_number(r.bbox_diagonal)},
+      {"spacing", json_number(r.spacing)},
+      {"d_min_euclidean", json_number(r.d_min_euclidean)},
+      {"rho_euclidean", json_number(r.rho_euclidean)},
+      {"mean_nn_euclidean", json_number(r.mean_nn_euclidean)},
+      {"d_min_geodesic", json_number(r.d_min_geodesic)},
+      {"rho_geodesic", json_number(r.rho_geodesic)},
+      {"mean_nn_geodesic", json_number(r.mean_nn_geodesic)},
+      {"isolated_points", r.isolated_points},
+      {"coverage", json_number(r.coverage)},
+      {"radius_ratio_min",
+       r.radius_ratio_min ? json_number(*r.radius_ratio_min) : nlohmann::json()},
+      {"radius_violations",
+       r.radius_ratio_min ? nlohmann::json(r.radius_violations) : nlohmann::json()},
+      {"feature_edges", r.feature_edges},
+      {"crease_chains", r.crease_chains},
+      {"crease_length", json_number(r.crease_length)},
+      {"crease_points", r.crease_points},
+      {"corners", r.corners},
+      {"corners_hit", r.corners_hit},
+      {"feature_gap_max", json_number(r.feature_gap_max)},
+      {"feature_gap_mean", json_number(r.feature_gap_mean)},
+      {"reference_vertices", r.reference_vertices},
+      {"reference_edge", json_number(r.reference_edge)},
+      {"snap_max", json_number(r.snap_max)},
+      {"snap_mean", json_number(r.snap_mean)},
+  };
 }
 
 }  // namespace bluenoise

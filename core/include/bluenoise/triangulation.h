@@ -93,6 +93,10 @@ struct TriangulationOptions {
   /// Passes of tangential relaxation after the flips (0: off, vertex i stays at sample i).
   /// Moves the smooth vertices that are on no crease or boundary edge and lie on M_sub.
   int relax_iterations = 0;
+  /// The surface relaxed vertices are projected onto: the mesh M_sub subdivides (the same
+  /// surface with far fewer triangles, so its search tree is cheap; sample_mesh passes its
+  /// input). nullptr: M_sub itself. Must outlive the call.
+  const TriangleMesh* relax_surface = nullptr;
   CancelFlag cancel{};
 };
 
