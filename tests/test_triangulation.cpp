@@ -405,7 +405,11 @@ INSTANTIATE_TEST_SUITE_P(
                       RealCase{"rocker-arm.obj", 10000, 1, 0}, RealCase{"fandisk.obj", 1000, 0, 0},
                       RealCase{"fandisk.obj", 10000, 0, 0}, RealCase{"eight.off", 1000, 2, 0},
                       RealCase{"3holes.off", 1000, 3, 0}, RealCase{"camelhead.off", 1000, 0, 1},
-                      RealCase{"nefertiti.off", 1000, 0, 1}),
+                      RealCase{"nefertiti.off", 1000, 0, 1},
+                      // Seed 1 puts three samples on one straight crease segment of this coarse
+                      // bunny, the outer two joined by a feature edge: a flat triangle the
+                      // flips must straighten (it failed as "4 degenerate triangles" before).
+                      RealCase{"bunny.off", 5000, 0, 0}),
     [](const ::testing::TestParamInfo<RealCase>& c) {
       std::string name = c.param.file.substr(0, c.param.file.find('.'));
       std::replace(name.begin(), name.end(), '-', '_');

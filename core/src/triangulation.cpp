@@ -663,9 +663,9 @@ std::string verify(const TriangleMesh& mesh, const TopologyStats& reference,
 
 class Flipper {
  public:
-  Flipper(TriangleMesh& mesh, const std::unordered_set<std::uint64_t>& protected_edges,
+  Flipper(TriangleMesh& mesh, std::unordered_set<std::uint64_t> protected_edges,
           double cos_max_dihedral)
-      : mesh_(mesh), protected_(protected_edges), cos_max_(cos_max_dihedral) {
+      : mesh_(mesh), protected_(std::move(protected_edges)), cos_max_(cos_max_dihedral) {
     const auto& tris = mesh_.triangles;
     face_count_.assign(mesh_.positions.size(), 0);
     for (std::size_t f = 0; f < tris.size(); ++f)
@@ -693,7 +693,19 @@ class Flipper {
     return flips;
   }
 
+  /// The feature edges after run(): a flipped feature edge is replaced by its two halves.
+  [[nodiscard]] const std::unordered_set<std::uint64_t>& protected_edges() const {
+    return protected_;
+  }
+
  private:
+  /// Triangle (a, b, m) is flat with m between a and b.
+  [[nodiscard]] bool apex_on_edge(Index m, Index a, Index b) const {
+    const auto& p = mesh_.positions;
+    return triangle_quality(p[a], p[b], p[m]) < kDegenerateQuality &&
+           corner_angle(p[m], p[a], p[b]) > 2.0 * std::numbers::pi / 3.0;
+  }
+
   [[nodiscard]] Index third(std::uint32_t f, Index a, Index b) const {
     for (Index v : mesh_.triangles[f])
       if (v != a && v != b) return v;
@@ -704,10 +716,21 @@ class Flipper {
     const auto i1 = half_.find(directed_key(a, b));
     const auto i2 = half_.find(directed_key(b, a));
     if (i1 == half_.end() || i2 == half_.end()) return false;
-    if (protected_.count(edge_key(a, b)) != 0) return false;
     if (face_count_[a] <= 3 || face_count_[b] <= 3) return false;
     const std::uint32_t f1 = i1->second, f2 = i2->second;  // f1 = (a, b, c), f2 = (b, a, d)
     const Index c = third(f1, a, b), d = third(f2, a, b);
+    // A feature edge is flipped only when a sample lies on it (a flat triangle whose apex is
+    // between a and b): the feature then runs a - apex - b, along the edges the flip keeps.
+    Index on_feature = kNoLabel;
+    if (protected_.count(edge_key(a, b)) != 0) {
+      if (apex_on_edge(c, a, b)) {
+        on_feature = c;
+      } else if (apex_on_edge(d, a, b)) {
+        on_feature = d;
+      } else {
+        return false;
+      }
+    }
     if (c == d || half_.count(directed_key(c, d)) != 0 || half_.count(directed_key(d, c)) != 0)
       return false;
     const auto& p = mesh_.positions;
@@ -718,11 +741,14 @@ class Flipper {
     if (!(new_min > old_min + 1e-9)) return false;
     const Vec3 n1 = unit_normal(p[a], p[b], p[c]), n2 = unit_normal(p[b], p[a], p[d]);
     const Vec3 n3 = unit_normal(p[d], p[b], p[c]), n4 = unit_normal(p[c], p[a], p[d]);
-    const bool degenerate =
-        triangle_quality(p[a], p[b], p[c]) < 0.05 || triangle_quality(p[b], p[a], p[d]) < 0.05;
+    const bool degenerate1 = triangle_quality(p[a], p[b], p[c]) < 0.05;
+    const bool degenerate2 = triangle_quality(p[b], p[a], p[d]) < 0.05;
+    const bool degenerate = degenerate1 || degenerate2;
     if (!degenerate && n1.dot(n2) < cos_max_) return false;
     if (n3.dot(n4) < cos_max_) return false;
-    const Vec3 mean = n1 + n2;
+    // The normal of a (nearly) collinear triangle is rounding noise: the fold test uses the
+    // other triangle's alone.
+    const Vec3 mean = (degenerate1 ? Vec3::Zero() : n1) + (degenerate2 ? Vec3::Zero() : n2);
     if (!(n3.dot(mean) > 0.0) || !(n4.dot(mean) > 0.0)) return false;
     if (!degenerate && (n3.dot(n1) < cos_max_ || n4.dot(n2) < cos_max_)) return false;
     // (a, b, c) + (b, a, d) -> (d, b, c) + (c, a, d).
@@ -733,6 +759,11 @@ class Flipper {
     for (auto [u, v, f] :
          {std::tuple{d, b, f1}, {b, c, f1}, {c, d, f1}, {c, a, f2}, {a, d, f2}, {d, c, f2}})
       half_[directed_key(u, v)] = f;
+    if (on_feature != kNoLabel) {
+      protected_.erase(edge_key(a, b));
+      protected_.insert(edge_key(a, on_feature));
+      protected_.insert(edge_key(on_feature, b));
+    }
     --face_count_[a];
     --face_count_[b];
     ++face_count_[c];
@@ -742,7 +773,7 @@ class Flipper {
   }
 
   TriangleMesh& mesh_;
-  const std::unordered_set<std::uint64_t>& protected_;
+  std::unordered_set<std::uint64_t> protected_;
   double cos_max_;
   std::unordered_map<std::uint64_t, std::uint32_t> half_;
   std::vector<std::uint32_t> face_count_;
@@ -812,8 +843,8 @@ std::size_t relax_pass(TriangleMesh& mesh, const std::vector<std::vector<std::ui
 /// samples classified corner or sharp, so the features stay exactly where the samples put them.
 void relax(TriangleMesh& mesh, const TriangleMesh& sub, const std::vector<Index>& samples,
            const std::vector<std::uint8_t>& feature_vertex,
-           const std::unordered_set<std::uint64_t>& feature_edges,
-           const TriangulationOptions& options, TriangulationStats& stats) {
+           std::unordered_set<std::uint64_t>& feature_edges, const TriangulationOptions& options,
+           TriangulationStats& stats) {
   const std::size_t n = mesh.positions.size();
   std::vector<std::uint8_t> fixed(n, 0);
   for (std::size_t i = 0; i < n; ++i) fixed[i] = feature_vertex[samples[i]];
@@ -831,7 +862,11 @@ void relax(TriangleMesh& mesh, const TriangleMesh& sub, const std::vector<Index>
         relax_pass(mesh, vertex_faces(mesh.triangles, n), fixed, surface, stats.relax_rejected);
     for (std::size_t v = 0; v < n; ++v)
       if (mesh.positions[v] != before[v]) moved[v] = 1;
-    if (options.improve) stats.flips += Flipper(mesh, feature_edges, cos_flip).run(options.cancel);
+    if (options.improve) {
+      Flipper flipper(mesh, feature_edges, cos_flip);
+      stats.flips += flipper.run(options.cancel);
+      feature_edges = flipper.protected_edges();
+    }
     if (kept == 0) break;
   }
   stats.relaxed_vertices = static_cast<std::size_t>(std::count(moved.begin(), moved.end(), 1));
@@ -888,6 +923,7 @@ Attempt triangulate_once(const TriangleMesh& sub, const VertexAdjacency& adjacen
     if (verify(flipped, reference).empty()) {  // a flip pass that broke a check is dropped
       r.mesh = std::move(flipped);
       r.stats.flips = flips;
+      dual.feature_edges = flipper.protected_edges();
     }
   }
   attempt.failure = verify(r.mesh, reference);  // always, on what is returned
@@ -895,10 +931,12 @@ Attempt triangulate_once(const TriangleMesh& sub, const VertexAdjacency& adjacen
   if (options.relax_iterations > 0) {
     TriangleMesh relaxed = r.mesh;
     TriangulationStats relaxed_stats = r.stats;
-    relax(relaxed, sub, samples, feature_vertex, dual.feature_edges, options, relaxed_stats);
+    std::unordered_set<std::uint64_t> relaxed_features = dual.feature_edges;
+    relax(relaxed, sub, samples, feature_vertex, relaxed_features, options, relaxed_stats);
     if (verify(relaxed, reference).empty()) {  // a relaxation that broke a check is dropped
       r.mesh = std::move(relaxed);
       r.stats = relaxed_stats;
+      dual.feature_edges = std::move(relaxed_features);
     } else {
       r.stats.relax_dropped = true;
     }

@@ -34,9 +34,12 @@
 //   smaller of the two triangles' smallest angles (the Delaunay criterion in the plane) and the
 //   two triangles, before and after, are within max_flip_dihedral_deg of each other (any
 //   dihedral when one triangle is degenerate, but never a fold); a flip never creates an
-//   existing edge nor a vertex with fewer than three triangles. By default vertices never
-//   move: vertex i of the output is sample i, at the sample. (Measured: raising
-//   max_flip_dihedral_deg from 12 to 45 degrees leaves FANDISK's quality at N = 1000
+//   existing edge nor a vertex with fewer than three triangles. A feature edge is flipped only
+//   when a sample lies on it: three samples on one straight crease segment, the outer two
+//   joined by a feature edge, make a flat triangle; the flip removes it and the crease then
+//   runs through the middle sample (its two edges become the feature edges). By default
+//   vertices never move: vertex i of the output is sample i, at the sample. (Measured:
+//   raising max_flip_dihedral_deg from 12 to 45 degrees leaves FANDISK's quality at N = 1000
 //   unchanged; the poor triangles come from the sampling itself, crease samples being about
 //   twice as dense as the smooth ones next to them.)
 // - Relaxation (opt-in, relax_iterations > 0, `--relax K`): for users who want the remesh more
