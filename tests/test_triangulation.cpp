@@ -432,6 +432,23 @@ TEST(Relaxation, FandiskAtThousandKeepsItsCreasesAndImprovesTheTriangles) {
   EXPECT_LE(q.hausdorff_percent, q0.hausdorff_percent * 1.1);
 }
 
+TEST(Triangulation, BeetleWithTwentyOneHolesFailsWithAReasonInsteadOfHanging) {
+  BLUENOISE_REQUIRE_SHARED_MESHES();
+  // Its dual has edges shared by two cells twice over, next to each other; unzipping one
+  // changed a triangle another still listed, and the lookup of its vertex looped for ever.
+  PipelineOptions options = remesh_options(1000, 0);
+  options.find_needed_count = false;  // the search for the count that works takes a minute
+  try {
+    static_cast<void>(sample_file(shared_mesh("beetle.obj"), options));
+    FAIL() << "BEETLE at N = 1000 is expected to be too few samples for its 21 holes";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::Usage) << e.what();
+    const std::string what = e.what();
+    EXPECT_NE(what.find("the triangulation of the"), std::string::npos) << what;
+    EXPECT_EQ(what.find("needs"), std::string::npos) << "no search asked for: " << what;
+  }
+}
+
 TEST(Triangulation, FandiskAtThousandKeepsItsCreases) {
   BLUENOISE_REQUIRE_SHARED_MESHES();
   const PipelineResult r = sample_file(shared_mesh("fandisk.obj"), remesh_options(1000));

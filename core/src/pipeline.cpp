@@ -68,6 +68,7 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& opti
   try {
     return run_pipeline(mesh, options);
   } catch (const TriangulationError& failure) {
+    if (!options.find_needed_count) throw Error(ErrorCode::Usage, failure.what());
     fail_with_needed_count(mesh, options, failure);
   }
 }

@@ -289,10 +289,11 @@ std::vector<std::vector<std::uint32_t>> vertex_faces(const std::vector<Triangle>
   return faces;
 }
 
-/// Rotates t so that v comes first.
+/// Rotates t so that v comes first; t must contain v (checked: a logic error, never a hang).
 Triangle starting_at(Triangle t, Index v) {
-  while (t[0] != v) t = {t[1], t[2], t[0]};
-  return t;
+  for (int i = 0; i < 3; ++i, t = {t[1], t[2], t[0]})
+    if (t[0] == v) return t;
+  throw Error(ErrorCode::Internal, "triangulation: a triangle lost one of its vertices");
 }
 
 /// A sample c whose cell touches only a and b gives the flap (c, a, b) + (c, b, a) over the edge
@@ -398,10 +399,13 @@ std::size_t unzip_doubled_edges(std::vector<Triangle>& tris, const std::vector<V
   std::size_t resolved = 0;
   for (std::uint64_t key : doubled) {
     const auto a = static_cast<Index>(key >> 32), b = static_cast<Index>(key & 0xffffffffu);
+    // A face changed by an earlier unzip may no longer hold this edge (`use` is not updated).
+    const std::vector<std::uint32_t>& faces = use[key];
+    if (std::any_of(faces.begin(), faces.end(), [&](std::uint32_t f) { return touched[f]; }))
+      continue;
     std::vector<std::uint32_t> ab, ba;  // faces running a -> b, and b -> a
-    for (std::uint32_t f : use[key]) (starting_at(tris[f], a)[1] == b ? ab : ba).push_back(f);
+    for (std::uint32_t f : faces) (starting_at(tris[f], a)[1] == b ? ab : ba).push_back(f);
     if (ab.size() != 2 || ba.size() != 2) continue;
-    if (touched[ab[0]] || touched[ab[1]] || touched[ba[0]] || touched[ba[1]]) continue;
     double best = -1.0;
     std::array<std::uint32_t, 2> choice{};
     for (std::uint32_t f1 : ab)
@@ -741,14 +745,13 @@ class Flipper {
     if (!(new_min > old_min + 1e-9)) return false;
     const Vec3 n1 = unit_normal(p[a], p[b], p[c]), n2 = unit_normal(p[b], p[a], p[d]);
     const Vec3 n3 = unit_normal(p[d], p[b], p[c]), n4 = unit_normal(p[c], p[a], p[d]);
-    const bool degenerate1 = triangle_quality(p[a], p[b], p[c]) < 0.05;
-    const bool degenerate2 = triangle_quality(p[b], p[a], p[d]) < 0.05;
-    const bool degenerate = degenerate1 || degenerate2;
+    const double q1 = triangle_quality(p[a], p[b], p[c]), q2 = triangle_quality(p[b], p[a], p[d]);
+    const bool degenerate = q1 < 0.05 || q2 < 0.05;
     if (!degenerate && n1.dot(n2) < cos_max_) return false;
     if (n3.dot(n4) < cos_max_) return false;
-    // The normal of a (nearly) collinear triangle is rounding noise: the fold test uses the
-    // other triangle's alone.
-    const Vec3 mean = (degenerate1 ? Vec3::Zero() : n1) + (degenerate2 ? Vec3::Zero() : n2);
+    // The normal of a flat triangle is rounding noise: the fold test uses the other's alone.
+    const Vec3 mean = (q1 < kDegenerateQuality ? Vec3::Zero() : n1) +
+                      (q2 < kDegenerateQuality ? Vec3::Zero() : n2);
     if (!(n3.dot(mean) > 0.0) || !(n4.dot(mean) > 0.0)) return false;
     if (!degenerate && (n3.dot(n1) < cos_max_ || n4.dot(n2) < cos_max_)) return false;
     // (a, b, c) + (b, a, d) -> (d, b, c) + (c, a, d).

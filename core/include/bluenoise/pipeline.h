@@ -45,6 +45,9 @@ struct PipelineOptions {
   /// SamplingReport::remesh). When the samples are too few for the mesh's topology, sample_mesh
   /// throws Error(Usage) naming the count that works (see triangulation.h).
   bool triangulate = false;
+  /// When the triangulation fails: re-sample at 2N, 4N, 8N to name the count that works
+  /// (seconds to minutes on large meshes). false: throw Error(Usage) at once with what failed.
+  bool find_needed_count = true;
   TriangulationOptions triangulation;
   RemeshMeasureOptions remesh_measure;
   /// Called after each stage with its name ("load", "repair", "subdivide", "classify",
