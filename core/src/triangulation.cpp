@@ -787,7 +787,7 @@ class Flipper {
 
 /// One Gauss-Seidel pass of tangential Lloyd relaxation over the free vertices of `mesh`, in
 /// index order (deterministic): each moves to the area-weighted centroid of its triangles'
-/// centroids, within its tangent plane, and then onto the nearest point of M_sub (`surface`).
+/// centroids, within its tangent plane, and then onto the nearest point of `surface`.
 /// A move is kept only when none of the vertex's triangles turns by more than 30 degrees and
 /// their smallest angle stays at least min(its old value, 20 degrees). Returns the moves kept.
 std::size_t relax_pass(TriangleMesh& mesh, const std::vector<std::vector<std::uint32_t>>& faces,
@@ -841,9 +841,10 @@ std::size_t relax_pass(TriangleMesh& mesh, const std::vector<std::vector<std::ui
   return moved;
 }
 
-/// Relaxes the remesh `mesh` on M_sub (`sub`): `iterations` relaxation passes, each followed by
-/// the Delaunay flips. Fixed: the vertices on feature edges (creases, boundaries) and the
-/// samples classified corner or sharp, so the features stay exactly where the samples put them.
+/// Relaxes the remesh `mesh` on the surface of M_sub (options.relax_surface, else `sub`):
+/// options.relax_iterations passes, each followed by the Delaunay flips, which keep
+/// `feature_edges` up to date. Fixed: the vertices on feature edges (creases, boundaries) and
+/// the samples classified corner or sharp, so the features stay where the samples put them.
 void relax(TriangleMesh& mesh, const TriangleMesh& sub, const std::vector<Index>& samples,
            const std::vector<std::uint8_t>& feature_vertex,
            std::unordered_set<std::uint64_t>& feature_edges, const TriangulationOptions& options,
