@@ -789,14 +789,16 @@ class Flipper {
 /// index order (deterministic): each moves to the area-weighted centroid of its triangles'
 /// centroids, within its tangent plane, and then onto the nearest point of `surface`.
 /// A move is kept only when none of the vertex's triangles turns by more than 30 degrees and
-/// their smallest angle stays at least min(its old value, 20 degrees). Returns the moves kept.
+/// their smallest angle stays at least min(its old value, 20 degrees). Marks the vertices
+/// moved in `moved`; returns the moves kept.
 std::size_t relax_pass(TriangleMesh& mesh, const std::vector<std::vector<std::uint32_t>>& faces,
                        const std::vector<std::uint8_t>& fixed, const TriangleTree& surface,
-                       std::size_t& rejected) {
+                       std::vector<std::uint8_t>& moved, std::size_t& rejected) {
   constexpr double kCosMaxTurn = 0.8660254037844387;  // cos 30 degrees
   constexpr double kAngleFloor = 20.0 * std::numbers::pi / 180.0;
   auto& p = mesh.positions;
-  std::size_t moved = 0;
+  std::size_t kept = 0;
+  std::vector<Vec3> old_normals;  // of v's triangles, reused across vertices
   for (std::size_t v = 0; v < p.size(); ++v) {
     if (fixed[v] || faces[v].empty()) continue;
     Vec3 centroid = Vec3::Zero(), normal = Vec3::Zero();
@@ -817,8 +819,7 @@ std::size_t relax_pass(TriangleMesh& mesh, const std::vector<std::vector<std::ui
     const TriangleTree::Hit hit = surface.nearest(p[v] + step);
     if (!std::isfinite(hit.squared_distance)) continue;
     const Vec3 old = p[v];
-    std::vector<Vec3> old_normals;
-    old_normals.reserve(faces[v].size());
+    old_normals.clear();
     for (std::uint32_t f : faces[v]) {
       const Triangle& t = mesh.triangles[f];
       old_normals.push_back(unit_normal(p[t[0]], p[t[1]], p[t[2]]));
@@ -832,13 +833,14 @@ std::size_t relax_pass(TriangleMesh& mesh, const std::vector<std::vector<std::ui
       new_min = std::min(new_min, smallest_angle(p[t[0]], p[t[1]], p[t[2]]));
     }
     if (keep && new_min >= std::min(old_min, kAngleFloor)) {
-      ++moved;
+      ++kept;
+      moved[v] = 1;
     } else {
       p[v] = old;
       ++rejected;
     }
   }
-  return moved;
+  return kept;
 }
 
 /// Relaxes the remesh `mesh` on the surface of M_sub (options.relax_surface, else `sub`):
@@ -861,11 +863,8 @@ void relax(TriangleMesh& mesh, const TriangleMesh& sub, const std::vector<Index>
   std::vector<std::uint8_t> moved(n, 0);
   for (int it = 0; it < options.relax_iterations; ++it) {
     options.cancel.check();
-    const std::vector<Vec3> before = mesh.positions;
-    const std::size_t kept =
-        relax_pass(mesh, vertex_faces(mesh.triangles, n), fixed, surface, stats.relax_rejected);
-    for (std::size_t v = 0; v < n; ++v)
-      if (mesh.positions[v] != before[v]) moved[v] = 1;
+    const std::size_t kept = relax_pass(mesh, vertex_faces(mesh.triangles, n), fixed, surface,
+                                        moved, stats.relax_rejected);
     if (options.improve) {
       Flipper flipper(mesh, feature_edges, cos_flip);
       stats.flips += flipper.run(options.cancel);
