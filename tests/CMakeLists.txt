@@ -27,6 +27,7 @@ set(BLUENOISE_TESTS
   test_classification
   test_geodesic
   test_sampling
+  test_poisson_guarantee
   test_pipeline
   test_shared_meshes
   test_cli

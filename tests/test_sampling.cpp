@@ -64,9 +64,13 @@ std::vector<double> radii_of(const SampledShape& s, const SamplingResult& r,
   return radii;
 }
 
-TEST(Sampling, ConflictRuleAndMaximalityHoldUnderIndependentDijkstra) {
+TEST(Sampling, PaperMetricConflictRuleAndMaximalityUnderIndependentDijkstra) {
+  // ConflictMetric::Search with Dijkstra is the paper's test: graph distances on M_sub.
   const SampledShape s = make_setup("bracket", 300);
-  const SamplingOptions o{.target_samples = 300, .seed = 3, .geodesic = Geodesic::Dijkstra};
+  const SamplingOptions o{.target_samples = 300,
+                          .seed = 3,
+                          .geodesic = Geodesic::Dijkstra,
+                          .conflict = ConflictMetric::Search};
   const SamplingResult r = sample_surface(s.sub, s.adjacency, s.classification, o);
   const auto radii = radii_of(s, r, o);
   const double r_max = *std::max_element(radii.begin(), radii.end());
@@ -87,26 +91,33 @@ TEST(Sampling, ConflictRuleAndMaximalityHoldUnderIndependentDijkstra) {
     ASSERT_TRUE(is_sample[v] || blocked[v]) << "vertex " << v << " could still be a sample";
 }
 
-TEST(Sampling, FastMarchingResultKeepsTheRadiusFromEverySample) {
-  const SampledShape s = make_setup("plate2", 400);
-  const SamplingOptions o{.target_samples = 400, .seed = 5, .geodesic = Geodesic::Fmm};
-  const SamplingResult r = sample_surface(s.sub, s.adjacency, s.classification, o);
-  const auto radii = radii_of(s, r, o);
-  std::vector<std::uint8_t> is_sample(s.sub.positions.size(), 0);
-  for (Index v : r.vertices) is_sample[v] = 1;
-  // A separate search from each sample s reaches no LATER sample t (acceptance order) within
-  // max(R(s), R(t)): FMM distances are not exactly symmetric, so the guarantee is stated from
-  // the earlier sample of each pair, which is where the sampler measures it.
-  const double r_max = *std::max_element(radii.begin(), radii.end());
-  std::vector<std::size_t> rank(s.sub.positions.size(), 0);
-  for (std::size_t i = 0; i < r.vertices.size(); ++i) rank[r.vertices[i]] = i;
-  GeodesicSearch search(s.sub, s.adjacency, Geodesic::Fmm);
+/// Every pair of samples has a chord (a lower bound of the surface distance) of at least
+/// max(R(s), R(t)), and every other vertex has a sample within a chord of max(R(v), R(s)).
+void expect_chord_rule_and_maximality(const SampledShape& s, const SamplingResult& r,
+                                      const std::vector<double>& radii) {
+  const auto& p = s.sub.positions;
+  std::vector<std::uint8_t> blocked(p.size(), 0);
   for (Index a : r.vertices) {
-    ASSERT_TRUE(search.grow(a, r_max));
-    for (const auto& [b, d] : search.visited()) {
-      if (b == a || !is_sample[b] || rank[b] < rank[a]) continue;
-      ASSERT_GE(d, std::max(radii[a], radii[b])) << "samples " << a << " and " << b;
-    }
+    blocked[a] = 1;
+    for (Index b : r.vertices)
+      if (b != a) {
+        ASSERT_GE((p[a] - p[b]).norm(), std::max(radii[a], radii[b])) << a << " " << b;
+      }
+    for (std::size_t v = 0; v < p.size(); ++v)
+      if ((p[v] - p[a]).norm() < std::max(radii[a], radii[v])) blocked[v] = 1;
+  }
+  for (std::size_t v = 0; v < blocked.size(); ++v)
+    ASSERT_TRUE(blocked[v]) << "vertex " << v << " could still be a sample";
+}
+
+TEST(Sampling, ChordMetricKeepsTheRadiusExactlyAndIsMaximal) {
+  // plate2 at N = 400: every wall is thicker than the largest radius, so no pair is close in
+  // space but far along the surface, and the chord rule applies to all pairs.
+  const SampledShape s = make_setup("plate2", 400);
+  for (Geodesic g : {Geodesic::Fmm, Geodesic::Dijkstra}) {
+    const SamplingOptions o{.target_samples = 400, .seed = 5, .geodesic = g};
+    const SamplingResult r = sample_surface(s.sub, s.adjacency, s.classification, o);
+    expect_chord_rule_and_maximality(s, r, radii_of(s, r, o));
   }
 }
 
@@ -115,18 +126,12 @@ TEST(Sampling, ExactModeKeepsTheConflictRuleAtTheReportedRadii) {
   const SamplingOptions o{.target_samples = 800, .seed = 2, .count = CountMode::Exact};
   const SamplingResult r = sample_surface(s.sub, s.adjacency, s.classification, o);
   ASSERT_EQ(r.samples.size(), 800u);
-  std::vector<double> radius_of(s.sub.positions.size(), 0.0);
-  for (std::size_t i = 0; i < r.vertices.size(); ++i) radius_of[r.vertices[i]] = r.samples.radii[i];
-  const double r_max = *std::max_element(r.samples.radii.begin(), r.samples.radii.end());
-  // Inserted samples are checked from themselves (they are measured from the new sample).
-  GeodesicSearch search(s.sub, s.adjacency, Geodesic::Fmm);
-  for (Index a : r.vertices) {
-    ASSERT_TRUE(search.grow(a, r_max));
-    for (const auto& [b, d] : search.visited())
-      if (b != a && radius_of[b] > 0.0) {
-        EXPECT_GE(d, 0.98 * std::max(radius_of[a], radius_of[b])) << a << " " << b;
-      }
-  }
+  const auto& p = s.sub.positions;
+  for (std::size_t i = 0; i < r.vertices.size(); ++i)
+    for (std::size_t j = i + 1; j < r.vertices.size(); ++j)
+      ASSERT_GE((p[r.vertices[i]] - p[r.vertices[j]]).norm(),
+                std::max(r.samples.radii[i], r.samples.radii[j]))
+          << i << " " << j;
 }
 
 TEST(Sampling, CubeCornersAreSamplesExactly) {

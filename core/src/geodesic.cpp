@@ -38,7 +38,36 @@ GeodesicSearch::GeodesicSearch(const TriangleMesh& mesh, const VertexAdjacency& 
       method_(method),
       distance_(mesh.positions.size(), kInfinity),
       final_(mesh.positions.size(), 0),
-      origin_(mesh.positions.size(), 0) {}
+      longest_edge_(mesh.positions.size(), 0.0f),
+      origin_(mesh.positions.size(), 0) {
+  const auto& p = mesh.positions;
+  for (std::size_t v = 0; v < p.size(); ++v) {
+    double longest = 0.0;
+    for (Index w : adjacency.neighbors(static_cast<Index>(v)))
+      longest = std::max(longest, (p[w] - p[v]).norm());
+    // Rounded up, so the float never understates the edge.
+    longest_edge_[v] = std::nextafter(static_cast<float>(longest), HUGE_VALF);
+  }
+}
+
+void GeodesicSearch::ball(Index source, double radius) {
+  reset();
+  const auto& p = mesh_.positions;
+  const Vec3 centre = p[source];
+  final_[source] = 1;
+  touched_.push_back(source);
+  visited_.push_back({source, 0.0});
+  for (std::size_t next = 0; next < visited_.size(); ++next) {
+    for (Index w : adjacency_.neighbors(visited_[next].vertex)) {
+      if (final_[w]) continue;
+      const double chord = (p[w] - centre).norm();
+      if (!(chord < radius + static_cast<double>(longest_edge_[w]))) continue;
+      final_[w] = 1;
+      touched_.push_back(w);
+      visited_.push_back({w, chord});
+    }
+  }
+}
 
 bool GeodesicSearch::grow(Index source, double radius, const std::uint8_t* stop) {
   const Index sources[] = {source};

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <span>
 #include <string>
 
 #include "bluenoise/errors.h"
@@ -50,46 +51,74 @@ std::vector<Index> candidate_order(const Classification& classification, std::ui
   return order;
 }
 
+/// The region a conflict test looks at, with distances in the conflict metric: every vertex u
+/// with d(v, u) < radius is listed (others may be too, with d >= radius).
+class ConflictRegion {
+ public:
+  ConflictRegion(GeodesicSearch& search, ConflictMetric metric)
+      : search_(search), metric_(metric) {}
+
+  /// With `stop` (search metric only) the growth may end at the first vertex u with stop[u].
+  std::span<const GeodesicSearch::Visit> around(Index v, double radius,
+                                                const std::uint8_t* stop = nullptr) {
+    if (metric_ == ConflictMetric::Chord) {
+      search_.ball(v, radius);
+    } else {
+      search_.grow(v, radius, stop);
+    }
+    return search_.visited();
+  }
+
+  GeodesicSearch& search() { return search_; }
+
+ private:
+  GeodesicSearch& search_;
+  ConflictMetric metric_;
+};
+
 /// One maximal dart-throwing pass with radii scale * R(v).
 struct Pass {
   std::vector<Index> samples;
   std::size_t trials = 0;
 };
 
-/// A vertex is available until it is a sample or in conflict with one. Accepting s grows one
-/// region to the largest radius anywhere and marks every u with d(s, u) < max(R(s), R(u)) as
-/// covered, so an available vertex is always accepted: this is the paper's trial (reject when a
-/// sample lies within R(v), skip when v lies within R(s)) with the test moved to acceptance
-/// time, so no dart is wasted. Distances are measured from the earlier sample.
-Pass throw_darts(GeodesicSearch& search, const std::vector<Index>& order,
+/// The paper's trial, each dart reaching only its own radius: v (not yet covered) is rejected
+/// when a sample s has d(v, s) < R(v); otherwise it is accepted and every u with d(v, u) < R(v)
+/// becomes covered. A pair thus conflicts when d < max(R(s), R(t)): the larger radius is tested
+/// from its own side. A rejected dart only removes v itself.
+Pass throw_darts(ConflictRegion& region, const std::vector<Index>& order,
                  const std::vector<double>& radii, std::vector<std::uint8_t>& taken,
                  const CancelFlag& cancel) {
   Pass pass;
   std::vector<std::uint8_t> covered(radii.size(), 0);
   std::fill(taken.begin(), taken.end(), 0);
-  const double reach = *std::max_element(radii.begin(), radii.end());
   for (Index v : order) {
     if (covered[v]) continue;
     if ((++pass.trials & 255u) == 0) cancel.check();
+    const double radius = radii[v];
+    const auto visits = region.around(v, radius, taken.data());
+    const bool conflict = std::any_of(visits.begin(), visits.end(), [&](const auto& visit) {
+      return taken[visit.vertex] && visit.distance < radius;
+    });
+    covered[v] = 1;
+    if (conflict) continue;
     taken[v] = 1;
     pass.samples.push_back(v);
-    search.grow(v, reach);
-    for (const auto& [u, d] : search.visited())
-      if (d < std::max(radii[v], radii[u])) covered[u] = 1;
+    for (const auto& [u, d] : visits)
+      if (d < radius) covered[u] = 1;
   }
   return pass;
 }
 
-/// For each corner, the geodesic distance to the nearest other corner (either direction),
-/// searched up to `reach`; infinity for other vertices and for isolated corners.
-std::vector<double> corner_gaps(GeodesicSearch& search, const Classification& classification,
+/// For each corner, the distance (conflict metric) to the nearest other corner (either
+/// direction), searched up to `reach`; infinity for other vertices and for isolated corners.
+std::vector<double> corner_gaps(ConflictRegion& region, const Classification& classification,
                                 double reach) {
   std::vector<double> gaps(classification.classes.size(), GeodesicSearch::kInfinity);
   for (std::size_t c = 0; c < gaps.size(); ++c) {
     if (classification.classes[c] != VertexClass::Corner) continue;
-    search.grow(static_cast<Index>(c), reach);
-    for (const auto& [u, d] : search.visited()) {
-      if (u == c || classification.classes[u] != VertexClass::Corner) continue;
+    for (const auto& [u, d] : region.around(static_cast<Index>(c), reach)) {
+      if (u == c || classification.classes[u] != VertexClass::Corner || !(d < reach)) continue;
       gaps[c] = std::min(gaps[c], d);
       gaps[u] = std::min(gaps[u], d);
     }
@@ -113,9 +142,10 @@ std::vector<double> scaled_radii(const std::vector<double>& radii, const std::ve
 /// bound d(v, o(v)) / max(R(v), R(o(v))); the heap holds upper bounds, and the top vertex's
 /// exact key is computed by one local search before it is accepted (lazy greedy). Returns the
 /// smallest key used.
-double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii, std::size_t target,
+double insert_farthest(ConflictRegion& region, const std::vector<double>& radii, std::size_t target,
                        std::vector<Index>& samples, std::vector<std::uint8_t>& taken,
                        const CancelFlag& cancel) {
+  GeodesicSearch& search = region.search();
   const double r_max = *std::max_element(radii.begin(), radii.end());
   std::vector<double> field(radii.size(), GeodesicSearch::kInfinity);
   std::vector<Index> owner(radii.size(), 0);
@@ -143,10 +173,10 @@ double insert_farthest(GeodesicSearch& search, const std::vector<double>& radii,
       push(now, v);
       continue;
     }
-    // Exact key: only samples within bound * r_max can lower it below the bound.
+    // Exact key in the conflict metric: only samples within bound * r_max can lower it below
+    // the bound (with the chord metric, the others are that far along the surface).
     double key = bound;
-    search.grow(v, bound * r_max);
-    for (const auto& [u, d] : search.visited())
+    for (const auto& [u, d] : region.around(v, bound * r_max))
       if (taken[u]) key = std::min(key, d / std::max(radii[v], radii[u]));
     if (!heap.empty() && key < heap.front().first) {
       push(key, v);
@@ -204,6 +234,7 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
   const std::vector<double> radii = vertex_radii(classification, result.r_min, options);
   const std::vector<Index> order = candidate_order(classification, options.seed);
   GeodesicSearch search(mesh, adjacency, options.geodesic);
+  ConflictRegion region(search, options.conflict);
   std::vector<std::uint8_t> taken(n_vertices, 0);
 
   // Exact mode starts ~4% above the calibrated radius so one pass lands a little under N,
@@ -213,10 +244,10 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
   const bool exact = options.count == CountMode::Exact;
   double scale = exact ? 1.04 : 1.0;
   std::vector<double> gaps =
-      corner_gaps(search, classification, 2.0 * *std::max_element(radii.begin(), radii.end()));
+      corner_gaps(region, classification, 2.0 * *std::max_element(radii.begin(), radii.end()));
   if (exact && classification.counts[0] >= target)
     std::fill(gaps.begin(), gaps.end(), GeodesicSearch::kInfinity);
-  Pass pass = throw_darts(search, order, scaled_radii(radii, gaps, scale), taken, options.cancel);
+  Pass pass = throw_darts(region, order, scaled_radii(radii, gaps, scale), taken, options.cancel);
   result.trials = pass.trials;
   result.passes = 1;
   if (exact) {
@@ -227,13 +258,13 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
       if (result.passes == 8) std::fill(gaps.begin(), gaps.end(), GeodesicSearch::kInfinity);
       scale *=
           1.02 * std::sqrt(static_cast<double>(pass.samples.size()) / static_cast<double>(target));
-      pass = throw_darts(search, order, scaled_radii(radii, gaps, scale), taken, options.cancel);
+      pass = throw_darts(region, order, scaled_radii(radii, gaps, scale), taken, options.cancel);
       result.trials += pass.trials;
       ++result.passes;
     }
     const std::size_t before = pass.samples.size();
     const double ratio =
-        insert_farthest(search, radii, target, pass.samples, taken, options.cancel);
+        insert_farthest(region, radii, target, pass.samples, taken, options.cancel);
     result.inserted = pass.samples.size() - before;
     result.radius_scale = std::min(scale, ratio);
   }

@@ -39,6 +39,7 @@ struct SampleArgs {
   bool uniform = false;
   std::string report;
   std::string geodesic = "fmm";
+  std::string conflict = "chord";
   std::string subdivision = "auto";
   double alpha = 0.0;  // 0: the calibrated default for the mode
   int threads = 0;
@@ -74,6 +75,8 @@ int run_sample(const SampleArgs& args) {
   options.sampling.seed = args.seed;
   options.sampling.count = args.exact ? CountMode::Exact : CountMode::Approximate;
   options.sampling.geodesic = args.geodesic == "dijkstra" ? Geodesic::Dijkstra : Geodesic::Fmm;
+  options.sampling.conflict =
+      args.conflict == "search" ? ConflictMetric::Search : ConflictMetric::Chord;
   options.sampling.alpha = args.alpha;
   options.features = args.uniform ? FeatureMode::Uniform : FeatureMode::Classify;
   parse_subdivision(args.subdivision, options);
@@ -189,6 +192,11 @@ int run_command_line(int argc, char** argv) {
   sample_cmd->add_option("--report", sample.report, "Write a JSON report here");
   sample_cmd->add_option("--geodesic", sample.geodesic, "Geodesic distance")
       ->check(CLI::IsMember({"dijkstra", "fmm"}));
+  sample_cmd
+      ->add_option("--conflict", sample.conflict,
+                   "Conflict test: chord (certified: samples max(R) apart along the surface) or "
+                   "search (the --geodesic distance on M_sub, as in the paper)")
+      ->check(CLI::IsMember({"chord", "search"}));
   sample_cmd->add_option("--subdivision", sample.subdivision, "auto or K uniform 1-to-4 splits");
   sample_cmd
       ->add_option("--alpha", sample.alpha,

@@ -101,6 +101,7 @@ nlohmann::json report_to_json(const SamplingReport& r) {
         {"count", to_string(o.sampling.count)},
         {"features", to_string(o.features)},
         {"geodesic", to_string(o.sampling.geodesic)},
+        {"conflict", o.sampling.conflict == ConflictMetric::Chord ? "chord" : "search"},
         {"subdivision", subdivision},
         {"alpha", o.sampling.alpha},
         {"c",

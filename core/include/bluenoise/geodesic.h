@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
-// Geodesic region growing on a triangle mesh: Dijkstra on the edges or fast marching across the
-// triangles, both label-setting with early stopping (SPEC 2.5).
+// Region growing on a triangle mesh: Dijkstra on the edges or fast marching across the
+// triangles, both label-setting with early stopping, and the surface ball (a breadth-first
+// search bounded by the chord) that the sampler's certified conflict test uses
+// (docs/sampling.md).
 #pragma once
 
 #include <cstdint>
@@ -37,6 +39,16 @@ class GeodesicSearch {
   /// false (that vertex is last in visited()); returns true when the front passed `radius`.
   bool grow(Index source, double radius, const std::uint8_t* stop = nullptr);
 
+  /// The surface ball of `source`: breadth-first over the edges, through the vertices w with
+  /// |w - source| < radius + e(w), e(w) the longest edge at w. It contains every vertex u whose
+  /// geodesic distance from `source` along the mesh surface is < radius, whatever the
+  /// triangles' shapes: every point x of a path shorter than radius has |x - source| < radius,
+  /// the vertices w of a triangle through x have |w - x| <= e(w), and consecutive triangles of
+  /// the path share a vertex. visited() lists the vertices reached (breadth-first order, not
+  /// sorted) with their chord |u - source| as distance; some have chords >= radius.
+  /// Ignores the method: no distances are propagated, so it is cheaper than grow().
+  void ball(Index source, double radius);
+
   /// Lowers field[u] to the distance from the nearest of `sources` wherever that is smaller;
   /// expands only through vertices it improves. visited() lists the improved vertices. When
   /// `nearest` is given, nearest[u] is set to the source whose front reached u.
@@ -57,7 +69,8 @@ class GeodesicSearch {
   Geodesic method_;
   std::vector<double> distance_;
   std::vector<std::uint8_t> final_;
-  std::vector<Index> origin_;  ///< the source whose front gave distance_[v]
+  std::vector<float> longest_edge_;  ///< e(v), rounded up to float
+  std::vector<Index> origin_;        ///< the source whose front gave distance_[v]
   std::vector<Index> touched_;
   std::vector<Visit> visited_;
   using Entry = std::pair<double, Index>;

@@ -22,6 +22,23 @@ enum class CountMode {
                 ///< farthest-point insertion into the largest gaps
 };
 
+/// How dart throwing decides that two vertices conflict (docs/sampling.md has the proofs).
+enum class ConflictMetric {
+  /// Certified (default): u and v conflict when the chord |u - v| < max(R(u), R(v)), tested
+  /// among the vertices of v's surface ball (GeodesicSearch::ball), which holds every vertex
+  /// within geodesic distance max(R) of v. The chord never exceeds the geodesic distance, so any
+  /// two samples are at least max(R(s), R(t)) apart along the true surface (M_sub lies on the
+  /// input's surface), exactly; across a thin wall the far side is not in the ball unless the
+  /// surface joins it within the ball. SamplingOptions::geodesic only steers exact mode's
+  /// insertion order.
+  Chord,
+  /// The search's own distance on the edges of M_sub (SamplingOptions::geodesic), as in the
+  /// paper: samples are max(R) apart in that metric, measured from each sample of a pair.
+  /// `dijkstra` overestimates geodesics (up to ~15%, so true distances can be that much
+  /// shorter); `fmm` errs either way by a few percent.
+  Search,
+};
+
 /// The paper's alpha is 0.65; with accurate geodesics that gives ~1.2-1.5 N samples, so the
 /// defaults are calibrated to land near N (bench/results/alpha_calibration.md has the counts):
 /// with classification (features shrink the radius and add samples) and without.
@@ -34,6 +51,7 @@ struct SamplingOptions {
   std::uint64_t seed = 0;
   CountMode count = CountMode::Approximate;
   Geodesic geodesic = Geodesic::Fmm;
+  ConflictMetric conflict = ConflictMetric::Chord;
   double alpha = kDefaultAlpha;
   /// C_min = C_max per class (corner, sharp, smooth): the paper's 0, -8, -6.
   std::array<double, 3> c = {0.0, -8.0, -6.0};
@@ -61,7 +79,9 @@ struct SamplingResult {
 
 /// Dart throwing on the vertices of `mesh` (M_sub): corners, then sharp, then smooth vertices,
 /// each class in a random order drawn from the seed. Two samples s, t are at least
-/// max(R(s), R(t)) apart along the surface (approximate mode), and the result is maximal.
+/// max(R(s), R(t)) apart (radii as reported, so in exact mode radius_scale * R) in the
+/// conflict metric: with ConflictMetric::Chord along the true surface, without tolerance; and
+/// the result is maximal: every vertex is a sample or conflicts with one.
 /// Every corner is a sample: a corner's radius is capped just below the geodesic distance to
 /// the nearest other corner (the sample's radius field reports the capped value). Exception:
 /// exact mode with N at most the number of corners, where corners compete like other vertices.
