@@ -25,3 +25,8 @@ target_link_libraries(bluenoise-direct PRIVATE bluenoise::core TBB::tbb nlohmann
 add_executable(bluenoise-remesh remesh_main.cpp)
 target_link_libraries(bluenoise-remesh PRIVATE bluenoise::core bluenoise::service TBB::tbb nlohmann_json::nlohmann_json
                       CLI11::CLI11 bluenoise_flags)
+
+# bluenoise-floor INPUT -n N: one full Dijkstra sweep over M_sub (binary heap vs bucket queue),
+# the unit of bench/run_stage_times.sh; see docs/performance.md.
+add_executable(bluenoise-floor floor_main.cpp)
+target_link_libraries(bluenoise-floor PRIVATE bluenoise::core bluenoise_flags)

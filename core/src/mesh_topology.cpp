@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/mesh_topology.h"
 
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/enumerable_thread_specific.h>
+#include <oneapi/tbb/parallel_for.h>
+
 #include <algorithm>
 
 namespace bluenoise {
@@ -25,11 +29,10 @@ VertexAdjacency::VertexAdjacency(const TriangleMesh& mesh) {
     }
   }
 
-  // Neighbours: the corners of the incident triangles, sorted and unique per vertex.
+  // Neighbours: the corners of the incident triangles, sorted and unique per vertex. Two
+  // parallel passes over the rings (count, then fill) so the array is allocated once, exactly.
   vertex_offsets_.assign(n + 1, 0);
-  neighbors_.reserve(triangle_offsets_[n] + n);
-  std::vector<Index> ring;
-  for (std::size_t v = 0; v < n; ++v) {
+  auto ring_of = [&](std::size_t v, std::vector<Index>& ring) {
     ring.clear();
     for (std::uint32_t i = triangle_offsets_[v]; i < triangle_offsets_[v + 1]; ++i) {
       ring.push_back(opposite_[i][0]);
@@ -37,9 +40,25 @@ VertexAdjacency::VertexAdjacency(const TriangleMesh& mesh) {
     }
     std::sort(ring.begin(), ring.end());
     ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
-    neighbors_.insert(neighbors_.end(), ring.begin(), ring.end());
-    vertex_offsets_[v + 1] = static_cast<std::uint32_t>(neighbors_.size());
-  }
+  };
+  tbb::enumerable_thread_specific<std::vector<Index>> rings;
+  const tbb::blocked_range<std::size_t> all(0, n, 8192);
+  tbb::parallel_for(all, [&](const auto& r) {
+    std::vector<Index>& ring = rings.local();
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      ring_of(v, ring);
+      vertex_offsets_[v + 1] = static_cast<std::uint32_t>(ring.size());
+    }
+  });
+  for (std::size_t v = 0; v < n; ++v) vertex_offsets_[v + 1] += vertex_offsets_[v];
+  neighbors_.resize(vertex_offsets_[n]);
+  tbb::parallel_for(all, [&](const auto& r) {
+    std::vector<Index>& ring = rings.local();
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      ring_of(v, ring);
+      std::copy(ring.begin(), ring.end(), neighbors_.begin() + vertex_offsets_[v]);
+    }
+  });
 }
 
 }  // namespace bluenoise

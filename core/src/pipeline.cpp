@@ -34,6 +34,12 @@ void finish_stage(const PipelineOptions& options, std::string_view stage, double
 
 PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& requested);
 
+/// Frees a vector's memory now (clear() keeps the capacity).
+template <class T>
+void release(std::vector<T>& v) {
+  std::vector<T>().swap(v);
+}
+
 /// The triangulation failed at the requested N: finds the smallest of 2N, 4N, 8N at which
 /// it works (sampling again from scratch, without stage callbacks) and throws Error(Usage)
 /// naming it, or saying that even 8N was not enough.
@@ -75,11 +81,49 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& opti
 
 namespace {
 
-PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& requested) {
+PipelineOptions resolved(const PipelineOptions& requested) {
   PipelineOptions options = requested;
   if (!(options.sampling.alpha > 0.0))
     options.sampling.alpha =
         options.features == FeatureMode::Uniform ? kDefaultUniformAlpha : kDefaultAlpha;
+  options.classification.cancel = options.sampling.cancel;
+  return options;
+}
+
+SamplingMeshes build_meshes(const TriangleMesh& mesh, const PipelineOptions& options, double area,
+                            double bbox_diagonal) {
+  SamplingMeshes out;
+  SubdivisionOptions sub_options{.mode = options.subdivision,
+                                 .levels = options.subdivision_levels,
+                                 .max_vertices = options.max_subdivided_vertices,
+                                 .cancel = options.sampling.cancel};
+  if (options.subdivision == SubdivisionMode::Auto) {
+    const double r_min =
+        minimum_radius(area, options.sampling.target_samples, options.sampling.alpha);
+    sub_options.max_edge_length = options.auto_edge_fraction * r_min;
+    out.h_sub = sub_options.max_edge_length;
+  }
+  const bool classify = options.features == FeatureMode::Classify;
+  out.sigma = classify ? resolve_sigma(options.classification, bbox_diagonal) : 0;
+  const double h_vote = kVoteEdgeFraction * out.sigma;
+
+  // When M_sub is finer than the vote mesh, build the vote mesh first and refine it into M_sub:
+  // the tensors are then integrated once at the vote resolution and interpolated to the new
+  // vertices, so classification costs O(|M_sub|) however large N is.
+  const bool vote_first = classify && options.subdivision == SubdivisionMode::Auto &&
+                          sub_options.max_edge_length < h_vote;
+  if (vote_first) {
+    out.vote = subdivide_midpoint(mesh, {.mode = SubdivisionMode::Auto,
+                                         .max_edge_length = h_vote,
+                                         .max_vertices = options.max_subdivided_vertices,
+                                         .cancel = options.sampling.cancel});
+  }
+  out.sub = subdivide_midpoint(vote_first ? out.vote->mesh : mesh, sub_options);
+  return out;
+}
+
+PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& requested) {
+  const PipelineOptions options = resolved(requested);
   PipelineResult result;
   SamplingReport& report = result.report;
   report.options = options;
@@ -89,34 +133,11 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
     throw Error(ErrorCode::InvalidInput, "the mesh has zero area: nothing to sample");
 
   Stopwatch clock;
-  SubdivisionOptions sub_options{.mode = options.subdivision,
-                                 .levels = options.subdivision_levels,
-                                 .max_vertices = options.max_subdivided_vertices,
-                                 .cancel = options.sampling.cancel};
-  options.classification.cancel = options.sampling.cancel;
-  if (options.subdivision == SubdivisionMode::Auto) {
-    const double r_min =
-        minimum_radius(report.area, options.sampling.target_samples, options.sampling.alpha);
-    sub_options.max_edge_length = options.auto_edge_fraction * r_min;
-    report.h_sub = sub_options.max_edge_length;
-  }
+  SamplingMeshes meshes = build_meshes(mesh, options, report.area, report.bbox_diagonal);
+  SubdividedMesh& sub = meshes.sub;
   const bool classify = options.features == FeatureMode::Classify;
-  const double sigma = classify ? resolve_sigma(options.classification, report.bbox_diagonal) : 0;
-  const double h_vote = kVoteEdgeFraction * sigma;
-
-  // When M_sub is finer than the vote mesh, build the vote mesh first and refine it into M_sub:
-  // the tensors are then integrated once at the vote resolution and interpolated to the new
-  // vertices, so classification costs O(|M_sub|) however large N is.
-  const bool vote_first = classify && options.subdivision == SubdivisionMode::Auto &&
-                          sub_options.max_edge_length < h_vote;
-  SubdividedMesh vote;
-  if (vote_first) {
-    vote = subdivide_midpoint(mesh, {.mode = SubdivisionMode::Auto,
-                                     .max_edge_length = h_vote,
-                                     .max_vertices = options.max_subdivided_vertices,
-                                     .cancel = options.sampling.cancel});
-  }
-  const SubdividedMesh sub = subdivide_midpoint(vote_first ? vote.mesh : mesh, sub_options);
+  const double sigma = meshes.sigma;
+  report.h_sub = meshes.h_sub;
   report.subdivided_vertices = sub.mesh.positions.size();
   report.subdivided_triangles = sub.mesh.triangles.size();
   report.subdivided_longest_edge = sub.longest_edge;
@@ -127,17 +148,25 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   Classification classification;
   if (!classify) {
     classification = uniform_classification(sub.mesh.positions.size());
-  } else if (vote_first) {
-    const VertexAdjacency vote_adjacency(vote.mesh);
-    std::vector<Eigen::Matrix3d> tensors =
-        vote_tensors(vote.mesh, vote_adjacency, vote.mesh.positions.size(), sigma,
-                     options.classification.cancel);
+  } else if (meshes.vote) {
+    const SubdividedMesh& vote = *meshes.vote;
+    std::vector<Eigen::Matrix3d> tensors;
+    {
+      const VertexAdjacency vote_adjacency(vote.mesh);
+      tensors = vote_tensors(vote.mesh, vote_adjacency, vote.mesh.positions.size(), sigma,
+                             options.classification.cancel);
+    }
+    const std::size_t vote_vertices = vote.mesh.positions.size();
+    meshes.vote.reset();  // its tensors are all classification needs from it
+    tensors.reserve(tensors.size() + sub.parents.size());  // one allocation, no doubling
     interpolate_tensors(tensors, sub.parents);
+    release(sub.parents);  // nothing after the tensor interpolation reads them
     classification = classify_vertices(sub.mesh, adjacency, tensors, sigma, options.classification);
-    classification.vote_vertices = vote.mesh.positions.size();
+    classification.vote_vertices = vote_vertices;
   } else {
     classification = classify_vertices(sub.mesh, adjacency, options.classification);
   }
+  release(sub.parents);
   report.sigma = classification.sigma;
   report.vote_vertices = classification.vote_vertices;
   report.vertex_classes = classification.counts;
@@ -184,6 +213,11 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
 }
 
 }  // namespace
+
+SamplingMeshes build_sampling_meshes(const TriangleMesh& mesh, const PipelineOptions& options) {
+  return build_meshes(mesh, resolved(options), surface_area(mesh),
+                      bounding_box(mesh.positions).diagonal());
+}
 
 PipelineResult sample_loaded(const LoadedMesh& loaded, const std::string& name, double load_ms,
                              const PipelineOptions& options) {

@@ -1,9 +1,14 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/subdivision.h"
 
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/parallel_reduce.h>
+
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <cstdint>
+#include <limits>
 #include <string>
 #include <utility>
 
@@ -12,7 +17,8 @@
 namespace bluenoise {
 namespace {
 
-constexpr std::int64_t kNoTwin = -1;
+constexpr std::uint32_t kNoTwin = std::numeric_limits<std::uint32_t>::max();
+constexpr std::size_t kGrain = 16384;  // elements per task in the parallel loops
 
 [[noreturn]] void throw_too_large(std::size_t limit) {
   throw Error(ErrorCode::Usage, "midpoint subdivision would exceed the limit of " +
@@ -20,41 +26,83 @@ constexpr std::int64_t kNoTwin = -1;
                                     " M_sub vertices; lower the sample count or the subdivision");
 }
 
-/// Triangle soup with half-edge twins: half-edge 3t+i runs from corner i to corner i+1 of t.
-/// Splitting an edge at its midpoint replaces each of its (one or two) triangles by two.
+/// Half-edge h = 3t + i runs from corner i to corner i + 1 of triangle t.
+[[nodiscard]] std::size_t next_corner(std::size_t h) { return h - h % 3 + (h % 3 + 1) % 3; }
+
+/// The half-edges of `triangles` grouped by undirected edge: a counting sort by the smaller
+/// vertex, then each bucket sorted by (larger vertex, half-edge), in parallel over buckets.
+/// keys[start[v] .. start[v + 1]) are (larger << 32 | half-edge) of the edges whose smaller
+/// vertex is v. Deterministic whatever the thread count.
+struct EdgeBuckets {
+  std::vector<std::size_t> start;
+  std::vector<std::uint64_t> keys;
+};
+
+EdgeBuckets bucket_edges(const std::vector<Triangle>& triangles, std::size_t vertex_count) {
+  EdgeBuckets e;
+  e.start.assign(vertex_count + 1, 0);
+  for (const Triangle& t : triangles)
+    for (int i = 0; i < 3; ++i) ++e.start[std::min(t[i], t[(i + 1) % 3]) + 1];
+  for (std::size_t v = 0; v < vertex_count; ++v) e.start[v + 1] += e.start[v];
+  e.keys.resize(3 * triangles.size());
+  std::vector<std::size_t> fill(e.start.begin(), e.start.end() - 1);
+  for (std::size_t t = 0; t < triangles.size(); ++t)
+    for (int i = 0; i < 3; ++i) {
+      const Index a = triangles[t][i], b = triangles[t][(i + 1) % 3];
+      e.keys[fill[std::min(a, b)]++] = (std::uint64_t{std::max(a, b)} << 32) | (3 * t + i);
+    }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertex_count, kGrain), [&](const auto& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v)
+      std::sort(e.keys.begin() + static_cast<std::ptrdiff_t>(e.start[v]),
+                e.keys.begin() + static_cast<std::ptrdiff_t>(e.start[v + 1]));
+  });
+  return e;
+}
+
+[[nodiscard]] std::uint32_t key_half_edge(std::uint64_t key) {
+  return static_cast<std::uint32_t>(key & 0xffffffffu);
+}
+[[nodiscard]] std::uint32_t key_other(std::uint64_t key) {
+  return static_cast<std::uint32_t>(key >> 32);
+}
+
+/// Triangle soup with half-edge twins (see next_corner). Splitting an edge at its midpoint
+/// replaces each of its (one or two) triangles by two. Flat arrays, 32-bit twins, triangles
+/// stored as M_sub's own triangle array (no copy at the end).
 class EdgeSplitter {
  public:
-  EdgeSplitter(const TriangleMesh& mesh, std::size_t max_vertices)
-      : positions_(mesh.positions), max_vertices_(max_vertices) {
-    corners_.reserve(mesh.triangles.size() * 3);
-    for (const Triangle& t : mesh.triangles) corners_.insert(corners_.end(), t.begin(), t.end());
-    twins_.assign(corners_.size(), kNoTwin);
-    // Pair half-edges a->b and b->a by sorting (min, max, half-edge).
-    struct Key {
-      Index lo, hi;
-      std::uint32_t h;
-      bool operator<(const Key& o) const {
-        return lo != o.lo ? lo < o.lo : hi != o.hi ? hi < o.hi : h < o.h;
-      }
-    };
-    std::vector<Key> keys(corners_.size());
-    for (std::size_t h = 0; h < corners_.size(); ++h) {
-      const Index a = from(h), b = to(h);
-      keys[h] = {std::min(a, b), std::max(a, b), static_cast<std::uint32_t>(h)};
-    }
-    std::sort(keys.begin(), keys.end());
-    for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
-      const Key &k = keys[i], &l = keys[i + 1];
-      // Exactly two half-edges in opposite directions (repair_mesh guarantees manifold edges).
-      if (k.lo == l.lo && k.hi == l.hi && from(k.h) != from(l.h) &&
-          (i + 2 == keys.size() || keys[i + 2].lo != k.lo || keys[i + 2].hi != k.hi)) {
-        link(k.h, l.h);
-        ++i;
-      }
-    }
+  EdgeSplitter(const TriangleMesh& mesh, std::size_t max_vertices, std::size_t expected_vertices)
+      : max_vertices_(max_vertices) {
+    // Reserved address space that is never written costs no resident memory.
+    const std::size_t expected = std::min(max_vertices, expected_vertices) + 1024;
+    positions_.reserve(expected);
+    parents_.reserve(expected);
+    triangles_.reserve(2 * expected + 2 * mesh.triangles.size());
+    twins_.reserve(3 * triangles_.capacity());
+    positions_ = mesh.positions;
+    triangles_ = mesh.triangles;
+    twins_.assign(3 * triangles_.size(), kNoTwin);
+    // Pair half-edges a->b and b->a: exactly two in opposite directions (repair_mesh
+    // guarantees manifold edges; anything else stays unpaired, a boundary).
+    const EdgeBuckets e = bucket_edges(triangles_, positions_.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, positions_.size(), kGrain),
+                      [&](const auto& r) {
+                        for (std::size_t v = r.begin(); v != r.end(); ++v) {
+                          const std::size_t end = e.start[v + 1];
+                          for (std::size_t i = e.start[v]; i + 1 < end; ++i) {
+                            const std::uint64_t k = e.keys[i], l = e.keys[i + 1];
+                            if (key_other(k) == key_other(l) &&
+                                from(key_half_edge(k)) != from(key_half_edge(l)) &&
+                                (i + 2 == end || key_other(e.keys[i + 2]) != key_other(k))) {
+                              link(key_half_edge(k), key_half_edge(l));
+                              ++i;
+                            }
+                          }
+                        }
+                      });
   }
 
-  [[nodiscard]] std::size_t half_edges() const { return corners_.size(); }
+  [[nodiscard]] std::size_t half_edges() const { return twins_.size(); }
   [[nodiscard]] double length(std::size_t h) const {
     return (positions_[to(h)] - positions_[from(h)]).norm();
   }
@@ -68,73 +116,78 @@ class EdgeSplitter {
     const auto m = static_cast<Index>(positions_.size());
     positions_.push_back(0.5 * (positions_[a] + positions_[b]));
     parents_.push_back({a, b});
-    const std::int64_t g = twins_[h];
+    const std::uint32_t g = twins_[h];
     const std::size_t t_new = split_side(h, m, touched);
     if (g == kNoTwin) return;
-    const auto gs = static_cast<std::size_t>(g);
-    const std::size_t s_new = split_side(gs, m, touched);
+    const std::size_t s_new = split_side(g, m, touched);
     // Pair the halves of the split edge: (a->m | m->a) and (m->b | b->m).
     link(h, 3 * s_new);
-    link(3 * t_new, gs);
+    link(3 * t_new, g);
   }
 
   std::vector<std::array<Index, 2>> take_parents() { return std::move(parents_); }
 
   TriangleMesh take_mesh() {
+    std::vector<std::uint32_t>().swap(twins_);
     TriangleMesh out;
     out.positions = std::move(positions_);
-    out.triangles.resize(corners_.size() / 3);
-    for (std::size_t t = 0; t < out.triangles.size(); ++t)
-      out.triangles[t] = {corners_[3 * t], corners_[3 * t + 1], corners_[3 * t + 2]};
+    out.triangles = std::move(triangles_);
     return out;
   }
 
  private:
-  [[nodiscard]] static std::size_t next(std::size_t h) { return h - h % 3 + (h % 3 + 1) % 3; }
-  [[nodiscard]] Index from(std::size_t h) const { return corners_[h]; }
-  [[nodiscard]] Index to(std::size_t h) const { return corners_[next(h)]; }
+  [[nodiscard]] Index& corner(std::size_t h) { return triangles_[h / 3][h % 3]; }
+  [[nodiscard]] Index from(std::size_t h) const { return triangles_[h / 3][h % 3]; }
+  [[nodiscard]] Index to(std::size_t h) const { return from(next_corner(h)); }
   void link(std::size_t h, std::size_t g) {
-    twins_[h] = static_cast<std::int64_t>(g);
-    twins_[g] = static_cast<std::int64_t>(h);
+    twins_[h] = static_cast<std::uint32_t>(g);
+    twins_[g] = static_cast<std::uint32_t>(h);
   }
 
   // Triangle (a, b, c) with h = a->b becomes (a, m, c); a new triangle (m, b, c) is appended.
   // Returns the new triangle's index. The twins across the split edge are left for the caller.
   template <class Touched>
   std::size_t split_side(std::size_t h, Index m, Touched&& touched) {
-    const std::size_t t = h / 3, hb = next(h), hc = next(hb);
-    const Index b = corners_[hb], c = corners_[hc];
-    const std::size_t t_new = corners_.size() / 3;
-    corners_.insert(corners_.end(), {m, b, c});
+    const std::size_t hb = next_corner(h), hc = next_corner(hb);
+    const Index b = from(hb), c = from(hc);
+    const std::size_t t_new = triangles_.size();
+    triangles_.push_back({m, b, c});
     twins_.insert(twins_.end(), {kNoTwin, kNoTwin, kNoTwin});
-    const std::int64_t bc_twin = twins_[hb];
-    corners_[hb] = m;                 // t is now (a, m, c): hb runs m->c
+    const std::uint32_t bc_twin = twins_[hb];
+    corner(hb) = m;                   // t is now (a, m, c): hb runs m->c
     twins_[3 * t_new + 1] = bc_twin;  // b->c moved to the new triangle
-    if (bc_twin != kNoTwin)
-      twins_[static_cast<std::size_t>(bc_twin)] = static_cast<std::int64_t>(3 * t_new + 1);
+    if (bc_twin != kNoTwin) twins_[bc_twin] = static_cast<std::uint32_t>(3 * t_new + 1);
     link(hb, 3 * t_new + 2);  // m->c | c->m
     twins_[h] = kNoTwin;
     touched(h);              // a->m
     touched(hb);             // m->c
     touched(3 * t_new);      // m->b
     touched(3 * t_new + 1);  // b->c (moved)
-    (void)t;
     return t_new;
   }
 
   std::vector<Vec3> positions_;
   std::vector<std::array<Index, 2>> parents_;
-  std::vector<Index> corners_;
-  std::vector<std::int64_t> twins_;
+  std::vector<Triangle> triangles_;
+  std::vector<std::uint32_t> twins_;
   std::size_t max_vertices_;
 };
+
+/// A generous guess of the vertex count of the bisection to length h, for reserve(): an
+/// equilateral triangle of side h / 2 per (area, doubled).
+std::size_t expected_vertices(const TriangleMesh& mesh, double h) {
+  const double per_vertex = std::sqrt(3.0) / 4.0 * 0.25 * h * h;
+  const double guess =
+      surface_area(mesh) / per_vertex + 2.0 * static_cast<double>(mesh.positions.size());
+  return guess < 4e9 ? static_cast<std::size_t>(guess) : std::size_t{4'000'000'000};
+}
 
 /// Longest-edge-first bisection until every edge is at most h. Edges wait in buckets of
 /// quarter octaves of length (2^(b/4) h), so "longest first" holds to within a factor 1.19
 /// at O(1) per edge; within a bucket, last in first out.
 void subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t max_vertices,
                          const CancelFlag& cancel, SubdividedMesh& result) {
-  EdgeSplitter splitter(mesh, max_vertices);
+  EdgeSplitter splitter(mesh, max_vertices, expected_vertices(mesh, h));
   struct Entry {
     double length;
     std::size_t half_edge;
@@ -169,43 +222,89 @@ void subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t max_ver
   result.mesh = splitter.take_mesh();
 }
 
-/// One uniform 1-to-4 split: a midpoint on every edge, four triangles per triangle.
+/// One uniform 1-to-4 split: a midpoint on every edge, four triangles per triangle. The new
+/// vertices are numbered in the order a sequential pass over the triangles meets their edges
+/// (edges (a, b), (b, c), (c, a) of each triangle): edge e's vertex is the rank of its first
+/// half-edge among all first half-edges. Every array is written in parallel; the output does
+/// not depend on the thread count.
 TriangleMesh split_one_to_four(const TriangleMesh& mesh, std::size_t max_vertices,
                                const CancelFlag& cancel,
                                std::vector<std::array<Index, 2>>& parents) {
+  const std::size_t nv = mesh.positions.size(), nt = mesh.triangles.size();
+  const EdgeBuckets e = bucket_edges(mesh.triangles, nv);
+  cancel.check();
+  // first[h]: the smallest half-edge of h's undirected edge (any direction, any multiplicity).
+  std::vector<std::uint32_t> first(3 * nt);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, kGrain), [&](const auto& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v)
+      for (std::size_t i = e.start[v], g = i; i < e.start[v + 1]; ++i) {
+        if (key_other(e.keys[i]) != key_other(e.keys[g])) g = i;
+        first[key_half_edge(e.keys[i])] = key_half_edge(e.keys[g]);
+      }
+  });
+  // rank[h] for first half-edges: how many first half-edges precede h (blocked prefix sum).
+  std::vector<std::uint32_t> rank(3 * nt);
+  const std::size_t blocks = (3 * nt + kGrain - 1) / kGrain;
+  std::vector<std::uint32_t> block_sum(blocks + 1, 0);
+  tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t b) {
+    std::uint32_t count = 0;
+    for (std::size_t h = b * kGrain; h < std::min(3 * nt, (b + 1) * kGrain); ++h)
+      count += first[h] == h ? 1u : 0u;
+    block_sum[b + 1] = count;
+  });
+  for (std::size_t b = 0; b < blocks; ++b) block_sum[b + 1] += block_sum[b];
+  const std::size_t edges = block_sum[blocks];
+  if (edges > 0 && nv + edges > max_vertices) throw_too_large(max_vertices);
+  cancel.check();
+
   TriangleMesh out;
-  out.positions = mesh.positions;
-  std::map<std::pair<Index, Index>, Index> midpoint;
-  auto mid = [&](Index a, Index b) {
-    const auto key = std::minmax(a, b);
-    auto [it, inserted] = midpoint.try_emplace({key.first, key.second}, 0);
-    if (inserted) {
-      if (out.positions.size() >= max_vertices) throw_too_large(max_vertices);
-      it->second = static_cast<Index>(out.positions.size());
-      out.positions.push_back(0.5 * (mesh.positions[a] + mesh.positions[b]));
-      parents.push_back({a, b});
+  out.positions.resize(nv + edges);
+  out.triangles.resize(4 * nt);
+  const std::size_t parent_base = parents.size();
+  parents.resize(parent_base + edges);
+  tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t b) {
+    std::uint32_t r = block_sum[b];
+    for (std::size_t h = b * kGrain; h < std::min(3 * nt, (b + 1) * kGrain); ++h)
+      if (first[h] == h) {
+        const Index a = mesh.triangles[h / 3][h % 3];
+        const Index c = mesh.triangles[h / 3][(h % 3 + 1) % 3];
+        out.positions[nv + r] = 0.5 * (mesh.positions[a] + mesh.positions[c]);
+        parents[parent_base + r] = {a, c};
+        rank[h] = r++;
+      }
+  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, kGrain), [&](const auto& r) {
+    std::copy(mesh.positions.begin() + static_cast<std::ptrdiff_t>(r.begin()),
+              mesh.positions.begin() + static_cast<std::ptrdiff_t>(r.end()),
+              out.positions.begin() + static_cast<std::ptrdiff_t>(r.begin()));
+  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nt, kGrain), [&](const auto& r) {
+    for (std::size_t t = r.begin(); t != r.end(); ++t) {
+      const auto [a, b, c] = mesh.triangles[t];
+      auto mid = [&](std::size_t h) { return static_cast<Index>(nv + rank[first[h]]); };
+      const Index ab = mid(3 * t), bc = mid(3 * t + 1), ca = mid(3 * t + 2);
+      out.triangles[4 * t] = {a, ab, ca};
+      out.triangles[4 * t + 1] = {ab, b, bc};
+      out.triangles[4 * t + 2] = {ca, bc, c};
+      out.triangles[4 * t + 3] = {ab, bc, ca};
     }
-    return it->second;
-  };
-  out.triangles.reserve(mesh.triangles.size() * 4);
-  std::size_t done = 0;
-  for (const auto& [a, b, c] : mesh.triangles) {
-    if ((++done & 4095u) == 0) cancel.check();
-    const Index ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
-    out.triangles.push_back({a, ab, ca});
-    out.triangles.push_back({ab, b, bc});
-    out.triangles.push_back({ca, bc, c});
-    out.triangles.push_back({ab, bc, ca});
-  }
+  });
   return out;
 }
 
 double longest_edge(const TriangleMesh& mesh) {
-  double longest = 0.0;
-  for (const auto& t : mesh.triangles)
-    for (int i = 0; i < 3; ++i)
-      longest = std::max(longest, (mesh.positions[t[i]] - mesh.positions[t[(i + 1) % 3]]).norm());
-  return longest;
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), kGrain), 0.0,
+      [&](const auto& r, double longest) {
+        for (std::size_t t = r.begin(); t != r.end(); ++t) {
+          const Triangle& tri = mesh.triangles[t];
+          for (int i = 0; i < 3; ++i)
+            longest = std::max(longest,
+                               (mesh.positions[tri[i]] - mesh.positions[tri[(i + 1) % 3]]).norm());
+        }
+        return longest;
+      },
+      [](double x, double y) { return std::max(x, y); });
 }
 
 }  // namespace
@@ -219,10 +318,10 @@ SubdividedMesh subdivide_midpoint(const TriangleMesh& mesh, const SubdivisionOpt
                         result);
   } else {
     if (options.levels < 0) throw Error(ErrorCode::Usage, "subdivision levels must be >= 0");
-    result.mesh = mesh;
     for (int k = 0; k < options.levels; ++k)
-      result.mesh =
-          split_one_to_four(result.mesh, options.max_vertices, options.cancel, result.parents);
+      result.mesh = split_one_to_four(k == 0 ? mesh : result.mesh, options.max_vertices,
+                                      options.cancel, result.parents);
+    if (options.levels == 0) result.mesh = mesh;
     result.levels = options.levels;
   }
   result.input_vertices = mesh.positions.size();

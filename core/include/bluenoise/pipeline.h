@@ -115,6 +115,22 @@ struct PipelineResult {
   SampleSet remesh_vertices;
 };
 
+/// The meshes the pipeline samples on: M_sub and, when classification integrates its tensors on
+/// a coarser mesh first (auto subdivision finer than kVoteEdgeFraction * sigma), that vote mesh,
+/// which M_sub then refines. sample_mesh frees the vote mesh and M_sub's parents once the
+/// classification has used them (docs/performance.md).
+struct SamplingMeshes {
+  SubdividedMesh sub;
+  std::optional<SubdividedMesh> vote;
+  double h_sub = 0.0;  ///< auto: M_sub's target longest edge; uniform: 0
+  double sigma = 0.0;  ///< classification's sigma; 0 with FeatureMode::Uniform
+};
+
+/// The subdivide stage of sample_mesh on its own (same options, same M_sub), for benchmarks
+/// such as bench/floor_main.cpp.
+[[nodiscard]] SamplingMeshes build_sampling_meshes(const TriangleMesh& mesh,
+                                                   const PipelineOptions& options);
+
 /// Samples an already repaired mesh (or a generated shape). Fills every report field except the
 /// input/load/repair ones. Thread-safe; parallel stages use oneTBB in the caller's arena.
 [[nodiscard]] PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& options);
