@@ -29,4 +29,4 @@ target_link_libraries(bluenoise-remesh PRIVATE bluenoise::core bluenoise::servic
 # bluenoise-floor INPUT -n N: one full Dijkstra sweep over M_sub (binary heap vs bucket queue),
 # the unit of bench/run_stage_times.sh; see docs/performance.md.
 add_executable(bluenoise-floor floor_main.cpp)
-target_link_libraries(bluenoise-floor PRIVATE bluenoise::core bluenoise_flags)
+target_link_libraries(bluenoise-floor PRIVATE bluenoise::core TBB::tbb bluenoise_flags)

@@ -1,9 +1,12 @@
 // SPDX-License-Identifier: MIT
-// bluenoise-floor INPUT -n N [--subdivision auto|K] [--uniform] [--repeat R]: the hardware floor
+// bluenoise-floor INPUT -n N [--subdivision auto|K] [--uniform] [--repeat R] [--threads T]: the
+// hardware floor
 // of one pass over M_sub. Builds M_sub exactly as `bluenoise sample` does (build_sampling_meshes),
 // then times one full Dijkstra sweep (from vertex 0, Euclidean edge lengths, every vertex
 // settled) with a binary heap and with a bucket queue; the faster is the *sweep*, the unit in
 // which bench/run_stage_times.sh reports every stage (docs/performance.md). Prints one JSON line.
+#include <oneapi/tbb/global_control.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,6 +14,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <queue>
 #include <string>
 #include <vector>
@@ -98,7 +102,7 @@ double median(std::vector<double> v) {
   throw bluenoise::Error(bluenoise::ErrorCode::Usage,
                          why +
                              "\nusage: bluenoise-floor INPUT -n N [--subdivision auto|K] "
-                             "[--uniform] [--repeat R]");
+                             "[--uniform] [--repeat R] [--threads T]");
 }
 
 int run(int argc, char** argv) {
@@ -106,6 +110,7 @@ int run(int argc, char** argv) {
   bluenoise::PipelineOptions options;
   options.sampling.target_samples = 1000;
   int repeat = 5;
+  int threads = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -122,6 +127,8 @@ int run(int argc, char** argv) {
       }
     } else if (a == "--uniform") {
       options.features = bluenoise::FeatureMode::Uniform;
+    } else if (a == "--threads") {
+      threads = std::stoi(value());
     } else if (a == "--repeat") {
       repeat = std::max(1, std::stoi(value()));
     } else if (input.empty() && a[0] != '-') {
@@ -131,6 +138,8 @@ int run(int argc, char** argv) {
     }
   }
   if (input.empty()) usage("no INPUT");
+  std::optional<tbb::global_control> limit;
+  if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
 
   const bluenoise::LoadedMesh loaded = bluenoise::read_mesh(input);
   const bluenoise::RepairResult repaired = bluenoise::repair_mesh(loaded.mesh, input);
@@ -181,10 +190,10 @@ int run(int argc, char** argv) {
       "\"directed_edges\":%zu,\"reached\":%.0f,\"subdivide_ms\":%.3f,\"adjacency_ms\":%.3f,"
       "\"heap_ms\":%.3f,\"bucket_ms\":%.3f,\"sweep_ms\":%.3f,\"sweep_us_per_vertex\":%.4f,"
       "\"bucket_width\":%.6g,\"buckets\":%zu,\"bucket_exact\":%s,\"max_distance_diff\":%.3g,"
-      "\"repeat\":%d}\n",
+      "\"repeat\":%d,\"threads\":%d}\n",
       input.c_str(), options.sampling.target_samples, n, m.triangles.size(), edges, reached,
       subdivide_ms, adjacency_ms, heap, bucket, sweep, 1000.0 * sweep / static_cast<double>(n),
-      width, bucket_count, width == shortest ? "true" : "false", max_diff, repeat);
+      width, bucket_count, width == shortest ? "true" : "false", max_diff, repeat, threads);
   return 0;
 }
 

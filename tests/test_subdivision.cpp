@@ -1,13 +1,17 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
+#include <oneapi/tbb/global_control.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <atomic>
 #include <map>
 #include <utility>
+#include <vector>
 
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh.h"
+#include "bluenoise/mesh_topology.h"
 #include "bluenoise/shapes.h"
 #include "bluenoise/subdivision.h"
 
@@ -69,6 +73,114 @@ TEST(Subdivision, UniformOneToFourCountsAndMidpoints) {
   EXPECT_NEAR(surface_area(sub.mesh), surface_area(cube), 1e-12);
   EXPECT_TRUE(is_closed_and_oriented(sub.mesh));
   EXPECT_EQ(sub.levels, 1);
+}
+
+/// The sequential 1-to-4 split with a map from vertex pair to midpoint: the reference order
+/// (edges (a, b), (b, c), (c, a) of each triangle in turn, each new edge numbered when met).
+SubdividedMesh reference_one_to_four(const TriangleMesh& mesh, int levels) {
+  SubdividedMesh r;
+  r.mesh = mesh;
+  for (int k = 0; k < levels; ++k) {
+    TriangleMesh out;
+    out.positions = r.mesh.positions;
+    std::map<std::pair<Index, Index>, Index> midpoint;
+    auto mid = [&](Index a, Index b) {
+      const auto key = std::minmax(a, b);
+      auto [it, inserted] = midpoint.try_emplace({key.first, key.second}, 0);
+      if (inserted) {
+        it->second = static_cast<Index>(out.positions.size());
+        out.positions.push_back(0.5 * (r.mesh.positions[a] + r.mesh.positions[b]));
+        r.parents.push_back({a, b});
+      }
+      return it->second;
+    };
+    for (const auto& [a, b, c] : r.mesh.triangles) {
+      const Index ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
+      out.triangles.push_back({a, ab, ca});
+      out.triangles.push_back({ab, b, bc});
+      out.triangles.push_back({ca, bc, c});
+      out.triangles.push_back({ab, bc, ca});
+    }
+    r.mesh = std::move(out);
+  }
+  return r;
+}
+
+void expect_same(const SubdividedMesh& a, const SubdividedMesh& b) {
+  ASSERT_EQ(a.mesh.positions.size(), b.mesh.positions.size());
+  ASSERT_EQ(a.mesh.triangles.size(), b.mesh.triangles.size());
+  for (std::size_t v = 0; v < a.mesh.positions.size(); ++v)
+    ASSERT_EQ(a.mesh.positions[v], b.mesh.positions[v]) << "vertex " << v;
+  for (std::size_t t = 0; t < a.mesh.triangles.size(); ++t)
+    ASSERT_EQ(a.mesh.triangles[t], b.mesh.triangles[t]) << "triangle " << t;
+  ASSERT_EQ(a.parents, b.parents);
+}
+
+TEST(Subdivision, UniformNumbersVerticesInSequentialFirstEncounterOrder) {
+  // A closed shape, one with boundaries (the bracket's holes are closed; an open strip is not).
+  TriangleMesh strip;
+  for (int i = 0; i < 6; ++i) {
+    strip.positions.push_back(Vec3(i, 0, 0));
+    strip.positions.push_back(Vec3(i, 1, 0.1 * i));
+  }
+  for (Index i = 0; i + 1 < 6; ++i)
+    strip.triangles.insert(strip.triangles.end(),
+                           {{2 * i, 2 * i + 2, 2 * i + 1}, {2 * i + 1, 2 * i + 2, 2 * i + 3}});
+  for (const TriangleMesh& mesh : {make_shape("bracket"), make_shape("torus"), strip})
+    for (int levels : {1, 2, 3}) {
+      SCOPED_TRACE(levels);
+      expect_same(subdivide_midpoint(mesh, {.mode = SubdivisionMode::Uniform, .levels = levels}),
+                  reference_one_to_four(mesh, levels));
+    }
+}
+
+TEST(Subdivision, OutputDoesNotDependOnThreadCount) {
+  const TriangleMesh mesh = make_shape("bracket");
+  const double h = 0.008 * bounding_box(mesh.positions).diagonal();
+  for (const SubdivisionOptions& options :
+       {SubdivisionOptions{.mode = SubdivisionMode::Uniform, .levels = 4},
+        SubdivisionOptions{.mode = SubdivisionMode::Auto, .max_edge_length = h}}) {
+    SubdividedMesh one, two;
+    {
+      const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+      one = subdivide_midpoint(mesh, options);
+    }
+    {
+      const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+      two = subdivide_midpoint(mesh, options);
+    }
+    ASSERT_GT(one.mesh.positions.size(), 40000u);  // large enough to be split into tasks
+    expect_same(one, two);
+  }
+}
+
+TEST(VertexAdjacency, MatchesABruteForceScanOfTheTriangles) {
+  const SubdividedMesh sub =
+      subdivide_midpoint(make_shape("bracket"), {.mode = SubdivisionMode::Uniform, .levels = 2});
+  const TriangleMesh& m = sub.mesh;
+  const VertexAdjacency adjacency(m);
+  std::vector<std::vector<Index>> neighbors(m.positions.size()), triangles(m.positions.size());
+  for (std::size_t t = 0; t < m.triangles.size(); ++t)
+    for (int i = 0; i < 3; ++i) {
+      triangles[m.triangles[t][i]].push_back(static_cast<Index>(t));
+      for (int j = 0; j < 3; ++j)
+        if (j != i) neighbors[m.triangles[t][i]].push_back(m.triangles[t][j]);
+    }
+  ASSERT_EQ(adjacency.vertex_count(), m.positions.size());
+  for (Index v = 0; v < m.positions.size(); ++v) {
+    std::sort(neighbors[v].begin(), neighbors[v].end());
+    neighbors[v].erase(std::unique(neighbors[v].begin(), neighbors[v].end()), neighbors[v].end());
+    const auto n = adjacency.neighbors(v);
+    ASSERT_EQ(std::vector<Index>(n.begin(), n.end()), neighbors[v]) << "vertex " << v;
+    const auto t = adjacency.triangles(v);
+    ASSERT_EQ(std::vector<Index>(t.begin(), t.end()), triangles[v]) << "vertex " << v;
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      const Triangle& tri = m.triangles[t[k]];
+      const int i = tri[0] == v ? 0 : tri[1] == v ? 1 : 2;
+      const std::array<Index, 2> expected{tri[(i + 1) % 3], tri[(i + 2) % 3]};
+      ASSERT_EQ(adjacency.opposite_edges(v)[k], expected);
+    }
+  }
 }
 
 TEST(Subdivision, UniformLevelsMultiplyFaces) {
