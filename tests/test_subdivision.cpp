@@ -154,6 +154,22 @@ TEST(Subdivision, OutputDoesNotDependOnThreadCount) {
   }
 }
 
+TEST(Subdivision, LongestEdgeIsTheLongestEdgeOfTheResult) {
+  const TriangleMesh mesh = make_shape("bracket");
+  const double h = 0.03 * bounding_box(mesh.positions).diagonal();
+  for (const SubdivisionOptions& options :
+       {SubdivisionOptions{.mode = SubdivisionMode::Uniform, .levels = 1},
+        SubdivisionOptions{.mode = SubdivisionMode::Auto, .max_edge_length = h}}) {
+    const SubdividedMesh sub = subdivide_midpoint(mesh, options);
+    double longest = 0.0;
+    for (const Triangle& t : sub.mesh.triangles)
+      for (int i = 0; i < 3; ++i)
+        longest = std::max(longest,
+                           (sub.mesh.positions[t[(i + 1) % 3]] - sub.mesh.positions[t[i]]).norm());
+    EXPECT_EQ(sub.longest_edge, longest);
+  }
+}
+
 TEST(VertexAdjacency, MatchesABruteForceScanOfTheTriangles) {
   const SubdividedMesh sub =
       subdivide_midpoint(make_shape("bracket"), {.mode = SubdivisionMode::Uniform, .levels = 2});

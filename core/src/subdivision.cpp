@@ -194,9 +194,15 @@ void subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t max_ver
   };
   std::vector<std::vector<Entry>> buckets;
   std::size_t top = 0;  // no bucket above this one holds entries
+  // Every edge of the result is seen here with its final length (<= h) when it is made or
+  // moved, and an edge <= h is never split: the largest such length is M_sub's longest edge.
+  double longest = 0.0;
   auto push = [&](std::size_t e) {
     const double len = splitter.length(e);
-    if (!(len > h)) return;
+    if (!(len > h)) {
+      longest = std::max(longest, len);
+      return;
+    }
     const auto b = static_cast<std::size_t>(4.0 * std::log2(len / h));
     if (b >= buckets.size()) buckets.resize(b + 1);
     buckets[b].push_back({len, e});
@@ -220,6 +226,7 @@ void subdivide_to_length(const TriangleMesh& mesh, double h, std::size_t max_ver
   }
   result.parents = splitter.take_parents();
   result.mesh = splitter.take_mesh();
+  result.longest_edge = longest;
 }
 
 /// One uniform 1-to-4 split: a midpoint on every edge, four triangles per triangle. The new
@@ -325,7 +332,7 @@ SubdividedMesh subdivide_midpoint(const TriangleMesh& mesh, const SubdivisionOpt
     result.levels = options.levels;
   }
   result.input_vertices = mesh.positions.size();
-  result.longest_edge = longest_edge(result.mesh);
+  if (options.mode != SubdivisionMode::Auto) result.longest_edge = longest_edge(result.mesh);
   return result;
 }
 
