@@ -181,6 +181,7 @@ for m in mesh_names:
             row["wall_ms"] = s["wall_ms"]["median"]
             row["count"] = s["count"]["median"]
             row["threads"] = int(threads)
+            row["peak_rss_bytes"] = s["peak_rss_bytes"]["max"]
         else:
             row["error"] = "; ".join(x["error"] for x in s["failures"]) or "no run"
         rows.append(row)
@@ -193,12 +194,13 @@ for m in mesh_names:
         elif "error" in rec:
             row["error"] = rec["error"]
         elif tool == "open3d":
-            row.update(ms=rec.get("median_ms"), wall_ms=None, count=rec.get("count"), threads=rec.get("threads"),
+            row.update(ms=rec.get("median_ms"), wall_ms=None, peak_rss_bytes=rec.get("peak_rss_bytes"), count=rec.get("count"), threads=rec.get("threads"),
                        source="in-process steady_clock around SamplePointsPoissonDisk only (mesh load "
                               "excluded), median of %d" % len(rec.get("runs_ms", [])))
         else:
             walls = rec.get("wall_ms") or []
-            row.update(ms=rec.get("ms"), wall_ms=U.med(walls), count=rec.get("count"), threads=rec.get("threads"),
+            row.update(ms=rec.get("ms"), wall_ms=U.med(walls), peak_rss_bytes=rec.get("peak_rss_bytes"),
+                       count=rec.get("count"), threads=rec.get("threads"),
                        source="wall minus load: median wall of meshlabserver with the filter − median wall "
                               "with an empty script, %d repeats" % len(walls))
         row["peer_record"] = rec
@@ -209,6 +211,22 @@ for m in mesh_names:
         row["ratio"] = row["ms"] / base if base and row.get("ms") else None
     res["meshes"][m] = rows
 U.dump(os.path.join(outdir, "compare.json"), res)
+# Small, committed: per tool/mode the time, whole-process wall, peak RSS and the ratios of the
+# issue's targets (ours approximate, default options, against each peer).
+summary = {"meta": meta, "command": "bench/run_compare.sh", "rows": []}
+for m, rows in res["meshes"].items():
+    ours = rows[0]
+    for row in rows:
+        summary["rows"].append({k: row.get(k) for k in ("tool", "mode", "ms", "wall_ms", "count", "threads",
+                                                         "peak_rss_bytes", "error")} | {"mesh": m})
+    for row in rows[3:]:
+        if ours.get("wall_ms") and row.get("wall_ms"):
+            summary.setdefault("whole_process_speedup", {})["%s %s %s" % (m, row["tool"], row["mode"])] = \
+                row["wall_ms"] / ours["wall_ms"]
+        if ours.get("ms") and row.get("ms"):
+            summary.setdefault("sampling_speedup", {})["%s %s %s" % (m, row["tool"], row["mode"])] = \
+                row["ms"] / ours["ms"]
+U.dump(os.path.join(os.path.dirname(md_path), "compare.json"), summary)
 
 def q(row, key, nd=3):
     qq = row.get("quality")
@@ -221,7 +239,7 @@ label = {("ours", "approximate"): "ours, approximate (default)", ("ours", "exact
          ("meshlab", "single"): "MeshLab 2020.09 Poisson-disk, single pass",
          ("meshlab", "exact"): "MeshLab 2020.09 Poisson-disk, exact N"}
 src = {"ours": "[a]", "open3d": "[b]", "meshlab": "[c]"}
-hdr = ["tool / mode", "time ms", "process wall ms", "time ÷ ours-approx", "threads", "count", "count error",
+hdr = ["tool / mode", "time ms", "process wall ms", "peak RSS MiB", "time ÷ ours-approx", "threads", "count", "count error",
        "ρ Euclidean", "ρ geodesic", "coverage", "corners hit", "largest feature gap",
        "own-radius check"]
 lines = ["# Side-by-side: ours vs Open3D and MeshLab (N = %d)" % n, "",
@@ -283,6 +301,7 @@ for m in mesh_names:
             rr = "%.3f, %s pairs < %.2f" % (qq["radius_ratio_min"], qq.get("radius_violations"),
                                             1 - (qq.get("radius_tolerance") or 0.0))
         trs.append([name, U.f(row.get("ms")), U.f(row.get("wall_ms")),
+                    U.mib(row["peak_rss_bytes"]) if row.get("peak_rss_bytes") else "—",
                     "%.2f" % row["ratio"] if row.get("ratio") else "—", U.f(row.get("threads")),
                     U.f(row.get("count"), 0), "%+.2f%%" % (100 * ce) if ce is not None else "—",
                     q(row, "rho_euclidean"), q(row, "rho_geodesic"), q(row, "coverage"), ch,

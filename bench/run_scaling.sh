@@ -7,13 +7,17 @@
 #     1-to-4 splits: 86,482 -> 1,383,712 faces), sampled at N = 100,000 (default options), and,
 #     for reference, the same input with --subdivision 0 (M_sub = the input). Target: <= 1 GiB.
 #
+#  3. input faces: armadillo x1, x4 (K = 1) and x16 (K = 2) at N = SCALING_FACES_N (20000),
+#     SCALING_RUNS runs each (part 2 must have made x16; x4 is refined here).
+# Every series gets least-squares log-log slopes of time and peak RSS (1.00 = linear).
+#
 #   bench/run_scaling.sh [OUTDIR]            (default /tmp/bluenoise-bench/scaling)
 #
 # Environment: see bench_common.sh; SCALING_NS ("300 1000 3000 10000 20000 30000"),
 # SCALING_RUNS (3), SCALING_BIG_N (100000), SCALING_BIG_RUNS (1), SCALING_BIG_K (2),
-# SCALING_SKIP_BIG (set to 1 to skip part 2).
-# Writes OUTDIR/scaling.json, OUTDIR/runs.tsv, OUTDIR/{logs,reports,points}/, the refined mesh
-# OUTDIR/armadillo_x16.ply, and bench/results/scaling.md.
+# SCALING_SKIP_BIG (set to 1 to skip parts 2 and 3), SCALING_FACES_N (20000).
+# Writes OUTDIR/runs.tsv, OUTDIR/{logs,reports,points}/, the refined meshes OUTDIR/armadillo_x*.ply
+# (scratch), and bench/results/scaling.{md,json,csv} (small, committed).
 set -euo pipefail
 source "$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/bench_common.sh"
 
@@ -69,6 +73,22 @@ if [[ "${SCALING_SKIP_BIG:-0}" != 1 ]]; then
         --subdivision 0 --report "$outdir/reports/big_sub0_$i.json"
     done
   fi
+  faces_n="${SCALING_FACES_N:-20000}"
+  x4="$outdir/armadillo_x4.ply"
+  if [[ -x "$BN_REFINE" ]]; then
+    bench_run "$tsv" "refine K=1" 1 "$outdir/logs/refine1.log" "" -- "$BN_REFINE" "$arm" "$x4" 1
+  fi
+  for input in "$arm" "$x4" "$refined"; do
+    [[ -f "$input" ]] || continue
+    tag="$(basename "${input%.*}")"
+    for ((i = 1; i <= runs; i++)); do
+      c="faces $tag N=$faces_n"
+      bench_say "$c run $i"
+      bench_run "$tsv" "$c" "$i" "$outdir/logs/faces_${tag}_$i.log" "$outdir/reports/faces_${tag}_$i.json" -- \
+        "$BN_BIN" sample "$input" -n "$faces_n" -o "$outdir/points/faces_$tag.ply" --threads "$BN_THREADS" \
+        --report "$outdir/reports/faces_${tag}_$i.json"
+    done
+  done
 fi
 load_after="$(bench_loadavg)"
 
@@ -101,7 +121,46 @@ for c in cases:
                              "maxrss_kb": rr[-1]["maxrss_kb"], "error": rr[-1].get("error")}
         continue
     res["cases"][c] = U.summarize([r for r in allruns if r["case"] == c])
+    res["cases"][c].pop("parameters", None)
+
+import math
+def slope(points):
+    """Least-squares slope of log(y) against log(x); None with fewer than 2 usable points."""
+    pts = [(math.log(x), math.log(y)) for x, y in points if x and y and x > 0 and y > 0]
+    if len(pts) < 2:
+        return None
+    mx_ = sum(p[0] for p in pts) / len(pts)
+    my_ = sum(p[1] for p in pts) / len(pts)
+    sxx = sum((p[0] - mx_) ** 2 for p in pts)
+    return sum((p[0] - mx_) * (p[1] - my_) for p in pts) / sxx if sxx > 0 else None
+def series_slopes(items, xkey):
+    ok = [s for _, s in items if s.get("runs_ok")]
+    xs = {"m_sub_vertices": lambda s: s["m_sub_vertices"], "input_triangles": lambda s: s["input_triangles"],
+          "n": lambda s: s["count"]["median"]}[xkey]
+    out = {"x": xkey, "points": len(ok)}
+    for k in ("subdivide", "classify", "sample", "total"):
+        out[k + "_ms"] = slope([(xs(s), s["stages_ms"][k]["median"]) for s in ok])
+    out["peak_rss"] = slope([(xs(s), s["peak_rss_bytes"]["max"]) for s in ok])
+    return out
+series1 = [(c, s) for c, s in res["cases"].items() if c.startswith("armadillo N=")]
+series3 = [(c, s) for c, s in res["cases"].items() if c.startswith("faces ")]
+res["slopes"] = {"armadillo_vs_m_sub_vertices": series_slopes(series1, "m_sub_vertices"),
+                 "armadillo_vs_samples": series_slopes(series1, "n"),
+                 "faces_vs_input_triangles": series_slopes(series3, "input_triangles")}
 U.dump(os.path.join(outdir, "scaling.json"), res)
+U.dump(os.path.join(os.path.dirname(md_path), "scaling.json"), res)
+import csv
+with open(os.path.join(os.path.dirname(md_path), "scaling.csv"), "w", newline="") as fcsv:
+    w = csv.writer(fcsv)
+    w.writerow(["case", "runs_ok", "input_triangles", "m_sub_vertices", "samples"] +
+               [k + "_ms" for k in U.STAGES] + ["wall_ms", "peak_rss_bytes", "time_maxrss_bytes"])
+    for c, s in res["cases"].items():
+        if not s.get("runs_ok"):
+            w.writerow([c, 0])
+            continue
+        w.writerow([c, s["runs_ok"], s["input_triangles"], s["m_sub_vertices"], s["count"]["median"]] +
+                   ["%.3f" % s["stages_ms"][k]["median"] for k in U.STAGES] +
+                   ["%.3f" % s["wall_ms"]["median"], s["peak_rss_bytes"]["max"], s["time_maxrss_bytes"]["max"]])
 
 GiB = 1 << 30
 def row_abs(c, s):
@@ -129,8 +188,9 @@ hdr_abs = ["case", "input F", "M_sub V", "samples", "runs ok", "load+repair", "s
            "sample", "total (report)", "process wall", "peak RSS MiB (report)", "max RSS MiB (time)"]
 hdr_rel = ["case", "M_sub V", "subdivide ms/1k V", "classify ms/1k V", "sample ms/1k V",
            "total ms/1k V", "RSS bytes / M_sub V", "M_sub V / sample"]
-part1 = [(c, s) for c, s in res["cases"].items() if c.startswith("armadillo N=")]
-part2 = [(c, s) for c, s in res["cases"].items() if not c.startswith("armadillo N=")]
+part1 = series1
+part3 = series3
+part2 = [(c, s) for c, s in res["cases"].items() if c not in dict(part1) and c not in dict(part3)]
 
 lines = ["# Scaling of `bluenoise sample` with the size of M_sub", "",
          "Generated by `bench/run_scaling.sh` on %s." % meta["date"], "",
@@ -182,12 +242,26 @@ if part2:
     lines.append("")
 else:
     lines += ["Not run.", ""]
+lines += ["## 3. Input faces at fixed N", ""]
+if part3:
+    lines += [U.md_table(hdr_abs, [row_abs(c, s) for c, s in part3]), ""]
+else:
+    lines += ["Not run.", ""]
+fmt = lambda v: "—" if v is None else "%.2f" % v
+lines += ["## Log-log slopes (least squares; 1.00 = linear, target ≤ 1.05)", "",
+          U.md_table(["series", "x", "points", "subdivide", "classify", "sample", "total", "peak RSS"],
+                     [[k, v["x"], v["points"], fmt(v["subdivide_ms"]), fmt(v["classify_ms"]),
+                       fmt(v["sample_ms"]), fmt(v["total_ms"]), fmt(v["peak_rss"])]
+                      for k, v in res["slopes"].items()]),
+          "", "Peak RSS includes the process's fixed ~20 MiB (binary, libraries, thread stacks), "
+          "which flattens its slope at small sizes.", ""]
 fails = [(c, x) for c, s in res["cases"].items() for x in s["failures"]]
 if res.get("refine_run", {}).get("rc"):
     fails.append(("refine", {"run": 1, "error": res["refine_run"]["error"]}))
 lines += (["Failures:", ""] + ["- %s run %s: %s" % (c, x["run"], x["error"]) for c, x in fails]
           if fails else ["No run failed."]) + [""]
-lines += ["Raw data: `%s/scaling.json` (per-run table `runs.tsv`, reports in `reports/`)." % outdir, ""]
+lines += ["Raw data: `bench/results/scaling.json` and `bench/results/scaling.csv` (per-case "
+          "medians, slopes); per-run table `runs.tsv` and reports in `%s`." % outdir, ""]
 open(md_path, "w").write("\n".join(lines))
 print("\n".join(lines))
 PY

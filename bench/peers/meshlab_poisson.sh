@@ -199,6 +199,8 @@ emit({
     "cpu_wall_ratio": round(ratio, 3) if ratio is not None else None,
     "threads": max(1, round(ratio)) if ratio else 1,
     "repeats": repeats,
+    # largest meshlabserver process (the runs with the filter are the largest), whole process
+    "peak_rss_bytes": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024,
     "mesh_fed": fed if not converted else os.path.basename(fed) + " (temporary, from obj2off.py)",
 })
 PY

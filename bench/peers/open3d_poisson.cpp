@@ -16,6 +16,7 @@
 // the ratio and the number of OS threads of the process after sampling.
 
 #include <omp.h>
+#include <sys/resource.h>
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/geometry/TriangleMesh.h>
 #include <open3d/io/TriangleMeshIO.h>
@@ -111,6 +112,13 @@ void print_error(const std::string& input, long n, const std::string& msg) {
   std::fprintf(stderr, "open3d_poisson: %s\n", msg.c_str());
 }
 
+/// Peak resident set size of this process (whole process: load, every repeat).
+long peak_rss_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss * 1024L;
+}
+
 bool write_ascii_ply(const std::string& path, const open3d::geometry::PointCloud& pc) {
   FILE* f = std::fopen(path.c_str(), "w");
   if (!f) return false;
@@ -204,9 +212,9 @@ int main(int argc, char** argv) {
       "{\"tool\":\"open3d\",\"version\":\"0.16.1\",\"input\":\"%s\",\"n\":%ld,\"runs_ms\":[%s],"
       "\"median_ms\":%.3f,\"count\":%zu,\"threads\":%d,\"cpu_wall_ratio\":%.3f,"
       "\"omp_max_threads\":%d,\"os_threads_after\":%d,\"init_factor\":5,\"seed\":%s,"
-      "\"vertices\":%zu,\"faces\":%zu}\n",
+      "\"vertices\":%zu,\"faces\":%zu,\"peak_rss_bytes\":%ld}\n",
       json_escape(input).c_str(), n, runs.c_str(), median(runs_ms), pcd->points_.size(), threads,
       ratio, omp_get_max_threads(), threads_after, seeded ? argv[5] : "null", mesh.vertices_.size(),
-      mesh.triangles_.size());
+      mesh.triangles_.size(), peak_rss_bytes());
   return 0;
 }
