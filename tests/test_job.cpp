@@ -388,7 +388,7 @@ TEST(Failure, TableGivesCodeExitRetryAndDisposition) {
       {FailureKind::Io, "io_error", 74, true, Disposition::Deferred},
       {FailureKind::DiskFull, "disk_full", 75, true, Disposition::Deferred},
       {FailureKind::InputChanged, "input_changed", 75, true, Disposition::Deferred},
-      {FailureKind::Timeout, "timeout", 75, false, Disposition::Failed},
+      {FailureKind::Timeout, "timeout", 124, false, Disposition::Failed},
       {FailureKind::Poison, "poison", 70, false, Disposition::Failed},
       {FailureKind::Internal, "internal", 70, false, Disposition::Failed},
   };

@@ -2,8 +2,10 @@
 # A Kubernetes Indexed Job: one pod per job file of the manifest. Kubernetes sets
 # JOB_COMPLETION_INDEX in each pod; `bluenoise run-one --manifest` picks that line. The result
 # JSON is committed with no-replace next to the outputs, so a pod retried after it committed
-# exits 0 without sampling again. Exit codes follow sysexits (config/README.md): 75 (disk full,
-# SIGTERM) and 74 (I/O) are worth retrying; 65/66 are not, so podFailurePolicy stops on them.
+# exits 0 without sampling again. Exit codes (config/README.md): 75 (disk full, SIGTERM) and 74
+# (I/O) are worth retrying; 64 (usage), 65/66 (bad job or mesh), 70 (a bug), 73 (cannot create
+# an output) and 124 (timeout) are not, so podFailurePolicy fails the index at once on them
+# (tests/test_run_one.cpp checks this list against service/src/failure.cpp).
 #
 #   kubectl apply -f k8s-indexed-job.yaml
 #
@@ -19,11 +21,11 @@ spec:
   backoffLimitPerIndex: 2
   podFailurePolicy:
     rules:
-      - action: FailIndex # bad job or mesh: a retry cannot help
+      - action: FailIndex # a retry cannot help
         onExitCodes:
           containerName: bluenoise
           operator: In
-          values: [64, 65, 66, 73]
+          values: [64, 65, 66, 70, 73, 124]
   template:
     spec:
       restartPolicy: Never

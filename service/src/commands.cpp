@@ -251,11 +251,8 @@ int run_command_line(int argc, char** argv) {
       return service::serve(serve_options);
     }
     if (*run_one_cmd) {
-      if (run_one_options.job.empty() == run_one_options.manifest.empty())
-        throw Error(ErrorCode::Usage, "run-one needs a job file or --manifest (not both)");
-      if (index >= 0) run_one_options.index = index;
-      run_one_options.config = run_one_flags.resolve();
-      return service::run_one(run_one_options);
+      if (run_one_cmd->count("--index") > 0) run_one_options.index = index;
+      return service::run_one_command(run_one_options, [&] { return run_one_flags.resolve(); });
     }
     if (*health_cmd) return service::healthcheck(health_spool);
     if (*analyze_cmd) return run_analyze(*analyze);

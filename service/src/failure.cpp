@@ -9,7 +9,7 @@ namespace {
 struct FailureInfo {
   FailureKind kind;
   const char* code;
-  int exit_code;  // sysexits.h
+  int exit_code;  // sysexits.h; 124 (timeout(1)'s code) for a timeout, which sysexits lacks
   bool retryable;
   Disposition disposition;
 };
@@ -24,7 +24,7 @@ constexpr std::array<FailureInfo, 11> kFailures = {{
     {FailureKind::Io, "io_error", 74, true, Disposition::Deferred},
     {FailureKind::DiskFull, "disk_full", 75, true, Disposition::Deferred},
     {FailureKind::InputChanged, "input_changed", 75, true, Disposition::Deferred},
-    {FailureKind::Timeout, "timeout", 75, false, Disposition::Failed},
+    {FailureKind::Timeout, "timeout", 124, false, Disposition::Failed},
     {FailureKind::Poison, "poison", 70, false, Disposition::Failed},
     {FailureKind::Internal, "internal", 70, false, Disposition::Failed},
 }};

@@ -2,6 +2,7 @@
 #include "bluenoise/service/run_one.h"
 
 #include <signal.h>
+#include <tbb/global_control.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -30,14 +31,65 @@ std::string base_name(const std::string& path) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
-std::optional<long> parse_index(const char* text) {
+bool is_set(const char* name) {
+  const char* value = std::getenv(name);
+  return value != nullptr && *value != '\0';
+}
+
+/// The index in environment variable `name`; nullopt when it is unset or empty.
+std::optional<long> index_variable(const char* name) {
+  const char* text = std::getenv(name);
   if (text == nullptr || *text == '\0') return std::nullopt;
   long value = -1;
   const char* end = text + std::char_traits<char>::length(text);
   const auto [ptr, ec] = std::from_chars(text, end, value);
   if (ec != std::errc{} || ptr != end || value < 0)
-    throw Error(ErrorCode::Usage, std::string("array index '") + text + "' is not a number >= 0");
+    throw Error(ErrorCode::Usage,
+                std::string(name) + "='" + text + "' is not an array index (a number >= 0)");
   return value;
+}
+
+/// Removes the temp files write_atomic leaves when a run is killed (".<name>.tmp-<pid>-<n>"
+/// next to `path`); only called under the job's lock, so none of them is in use.
+int sweep_temp_files(FileSystem& fs, const std::string& path) {
+  std::string prefix = ".";  // appended, not operator+: GCC 12's -Wrestrict false positive
+  prefix.append(base_name(path)).append(".tmp-");
+  int removed = 0;
+  for (const DirEntry& e : fs.list(parent_dir(path)))
+    if (e.kind == EntryKind::Regular && e.name.starts_with(prefix)) {
+      fs.remove(join(parent_dir(path), e.name));
+      ++removed;
+    }
+  return removed;
+}
+
+/// The exit code of a committed result (0 when it succeeded).
+int committed_exit_code(const nlohmann::json& old) {
+  if (old.is_object() && old.value("status", "") == "succeeded") return 0;
+  if (old.is_object() && old.contains("error") && old["error"].is_object()) {
+    const std::string code = old["error"].value("code", "internal");
+    for (FailureKind k : {FailureKind::NotAJob, FailureKind::BadJob, FailureKind::BadMesh,
+                          FailureKind::InputMissing, FailureKind::CannotCreateOutput,
+                          FailureKind::Timeout, FailureKind::Poison})
+      if (code == failure_code(k)) return exit_code(k);
+  }
+  return static_cast<int>(ErrorCode::Internal);
+}
+
+/// The committed result at `path`, if any; throws Error(Usage) if it is another job's (one
+/// --result file shared by the tasks of an array would otherwise lose all jobs but the first).
+std::optional<nlohmann::json> committed_result(FileSystem& fs, const std::string& path,
+                                               const std::string& job_id) {
+  if (fs.kind(path) != EntryKind::Regular) return std::nullopt;
+  nlohmann::json old = nlohmann::json::parse(fs.read(path, 64u << 20), nullptr, false);
+  const std::string owner =
+      old.is_object() && old.contains("job_id") && old["job_id"].is_string() ? old["job_id"] : "";
+  if (owner != job_id)
+    throw Error(ErrorCode::Usage, "result file '" + path + "' holds the result of job '" + owner +
+                                      "', not of '" + job_id +
+                                      "': give each job its own --result (the default is "
+                                      "<output_root>/<job_id>.result.json)");
+  return old;
 }
 
 /// Stops the job at its timeout or when SIGTERM/SIGINT arrives.
@@ -81,11 +133,30 @@ class Watchdog {
 
 long array_index(const std::optional<long>& flag) {
   if (flag) {
-    if (*flag < 0) throw Error(ErrorCode::Usage, "--index must be >= 0");
+    if (*flag < 0)
+      throw Error(ErrorCode::Usage,
+                  "--index " + std::to_string(*flag) + " is negative: manifest lines count from 0");
     return *flag;
   }
-  for (const char* name : {"JOB_COMPLETION_INDEX", "SLURM_ARRAY_TASK_ID"})
-    if (const std::optional<long> value = parse_index(std::getenv(name))) return *value;
+  const std::optional<long> kubernetes = index_variable("JOB_COMPLETION_INDEX");
+  const std::optional<long> slurm = index_variable("SLURM_ARRAY_TASK_ID");
+  if (is_set("SLURM_JOB_ID")) {  // Slurm sets it in every task; sbatch exports the rest
+    if (!slurm)
+      throw Error(ErrorCode::Usage,
+                  "running in Slurm job " + std::string(std::getenv("SLURM_JOB_ID")) +
+                      ", which is not an array task (no SLURM_ARRAY_TASK_ID): submit with "
+                      "sbatch --array=0-(N-1), or pass --index");
+    return *slurm;
+  }
+  if (is_set("KUBERNETES_SERVICE_HOST") && kubernetes) return *kubernetes;
+  if (kubernetes && slurm && *kubernetes != *slurm)
+    throw Error(ErrorCode::Usage,
+                "JOB_COMPLETION_INDEX=" + std::to_string(*kubernetes) +
+                    " and SLURM_ARRAY_TASK_ID=" + std::to_string(*slurm) +
+                    " disagree and neither engine is recognisable (no SLURM_JOB_ID, no "
+                    "KUBERNETES_SERVICE_HOST): unset the stray one or pass --index");
+  if (kubernetes) return *kubernetes;
+  if (slurm) return *slurm;
   throw Error(ErrorCode::Usage,
               "--manifest needs --index N, JOB_COMPLETION_INDEX or SLURM_ARRAY_TASK_ID");
 }
@@ -115,42 +186,66 @@ int run_one(const RunOneOptions& options) {
                                    ? manifest_entry(options.manifest, array_index(options.index))
                                    : options.job;
   const std::string file_name = base_name(job_path);
-  const std::string job_id = job_id_from_file_name(file_name).value_or(file_name);
-  const std::string result_path =
-      options.result.empty() ? join(config.output_root, job_id + ".result.json") : options.result;
   PosixFileSystem fs;
   if (fs.kind(job_path) == EntryKind::Missing)
     throw Error(ErrorCode::InputMissing, "job file '" + job_path + "' does not exist");
 
-  if (fs.kind(result_path) == EntryKind::Regular) {  // committed by an earlier try
-    const nlohmann::json old =
-        nlohmann::json::parse(fs.read(result_path, 64u << 20), nullptr, false);
-    log.info("already_committed", {{"job", file_name}, {"result", result_path}});
-    if (old.is_object() && old.value("status", "") == "succeeded") return 0;
-    if (old.is_object() && old.contains("error") && old["error"].is_object()) {
-      const std::string code = old["error"].value("code", "internal");
-      for (FailureKind k : {FailureKind::NotAJob, FailureKind::BadJob, FailureKind::BadMesh,
-                            FailureKind::InputMissing, FailureKind::CannotCreateOutput,
-                            FailureKind::Timeout, FailureKind::Poison})
-        if (code == failure_code(k)) return exit_code(k);
-    }
-    return static_cast<int>(ErrorCode::Internal);
+  // The spec, when the file is a valid job: its timeout and outputs (run_job below reports
+  // what is wrong with a bad one).
+  std::optional<JobSpec> spec;
+  try {
+    spec = parse_job(fs.read(job_path, config.job.json.max_bytes), file_name, config.job);
+  } catch (const std::exception&) {
   }
+  const std::string job_id =
+      spec ? spec->job_id : job_id_from_file_name(file_name).value_or(file_name);
+  const std::string result_path =
+      options.result.empty() ? join(config.output_root, job_id + ".result.json") : options.result;
+  const double timeout_s = spec ? spec->timeout_s : config.job.default_timeout_s;
 
   struct sigaction action {};
   action.sa_handler = on_signal;
   sigaction(SIGTERM, &action, nullptr);
   sigaction(SIGINT, &action, nullptr);
 
+  // One run of this job at a time: a second waits (for at most the job's timeout and a
+  // minute), then finds the first one's result.
+  fs.make_dirs(config.output_root);
+  const std::string lock_path = join(config.output_root, "." + job_id + ".lock");
+  std::unique_ptr<FileLock> lock = fs.try_lock(lock_path);
+  if (!lock) {
+    log.info("job_locked", {{"job", file_name}, {"lock", lock_path}});
+    const auto give_up =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s + 60.0);
+    while (!lock && !g_stop.load() && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      lock = fs.try_lock(lock_path);
+    }
+    if (!lock) {
+      log.warn("job_stopped", {{"job", file_name}, {"reason", "locked by another run"}});
+      return static_cast<int>(ErrorCode::Temporary);
+    }
+  }
+
+  if (const std::optional<nlohmann::json> old = committed_result(fs, result_path, job_id)) {
+    log.info("already_committed", {{"job", file_name}, {"result", result_path}});
+    return committed_exit_code(*old);
+  }
+  int swept = options.result.empty() ? sweep_temp_files(fs, result_path) : 0;
+  if (spec) {
+    swept += sweep_temp_files(fs, join(config.output_root, spec->samples_out));
+    if (!spec->mesh_out.empty())
+      swept += sweep_temp_files(fs, join(config.output_root, spec->mesh_out));
+  }
+  if (swept > 0) log.info("temp_files_removed", {{"job", file_name}, {"count", swept}});
+
+  std::optional<tbb::global_control> threads;  // `threads` of --config (0: every core)
+  if (config.threads > 0)
+    threads.emplace(tbb::global_control::max_allowed_parallelism,
+                    static_cast<std::size_t>(config.threads));
+
   const WorkerInfo worker = this_worker("run-one-" + std::to_string(getpid()));
   std::atomic<bool> cancel{false}, timed_out{false};
-  double timeout_s = config.job.default_timeout_s;
-  try {
-    timeout_s =
-        parse_job(fs.read(job_path, config.job.json.max_bytes), file_name, config.job).timeout_s;
-  } catch (const std::exception&) {
-    // run_job below reports what is wrong with the file
-  }
   const double claimed =
       std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   JobRun run;
@@ -165,7 +260,10 @@ int run_one(const RunOneOptions& options) {
         .on_stage = [&](std::string_view stage, double ms) {
           log.info("job_stage", {{"job", file_name}, {"stage", stage}, {"ms", ms}});
         }};
-    log.info("job_started", {{"job", file_name}, {"path", job_path}});
+    log.info("job_started", {{"job", file_name},
+                             {"path", job_path},
+                             {"threads", tbb::global_control::active_value(
+                                             tbb::global_control::max_allowed_parallelism)}});
     run = run_job(context, job_path, file_name, 1, JobTimes{std::nullopt, claimed});
   }
   if (run.cancelled && !timed_out) {
@@ -188,8 +286,14 @@ int run_one(const RunOneOptions& options) {
     return exit_code(run.failure->kind);
   }
   fs.make_dirs(parent_dir(result_path));
-  if (!fs.write_atomic(result_path, json_text(run.result), true))
-    log.warn("result_exists", {{"job", file_name}, {"result", result_path}});
+  if (!fs.write_atomic(result_path, json_text(run.result), true)) {
+    // Not another run of this job (the lock), so another job's result (a shared --result),
+    // which committed_result reports; or a result of this job written without the lock.
+    if (const std::optional<nlohmann::json> old = committed_result(fs, result_path, job_id)) {
+      log.warn("result_exists", {{"job", file_name}, {"result", result_path}});
+      return committed_exit_code(*old);
+    }
+  }
   if (run.failure) {
     log.error("job_failed", {{"job", file_name},
                              {"code", failure_code(run.failure->kind)},
@@ -202,6 +306,30 @@ int run_one(const RunOneOptions& options) {
                              {"ms", run.result["timings_ms"].value("total", 0.0)},
                              {"result", result_path}});
   return 0;
+}
+
+int run_one_command(RunOneOptions options, const std::function<ServiceConfig()>& load_config) {
+  LogFormat format = LogFormat::Json;  // until the configuration says otherwise
+  std::string level = "info";
+  const auto failed = [&](int code, const std::string& message) {
+    EventLog(format, level).error("run_one_failed", {{"exit_code", code}, {"message", message}});
+    return code;
+  };
+  try {
+    if (options.job.empty() == options.manifest.empty())
+      throw Error(ErrorCode::Usage, "run-one needs a job file or --manifest (not both)");
+    options.config = load_config();
+    format = parse_log_format(options.config.log_format);
+    level = options.config.log_level;
+    return run_one(options);
+  } catch (const Error& e) {
+    return failed(e.exit_code(), e.what());
+  } catch (const std::bad_alloc&) {
+    return failed(static_cast<int>(ErrorCode::Internal), "out of memory");
+  } catch (const std::exception& e) {
+    return failed(static_cast<int>(ErrorCode::Internal),
+                  std::string("internal error: ") + e.what());
+  }
 }
 
 }  // namespace bluenoise::service

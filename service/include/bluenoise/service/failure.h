@@ -19,7 +19,7 @@ enum class FailureKind {
   Io,                  ///< read/write error -> deferred/, 74, retryable
   DiskFull,            ///< ENOSPC/EDQUOT or below min_free_bytes -> deferred/, 75, retryable
   InputChanged,        ///< the mesh changed while it was read -> deferred/, 75, retryable
-  Timeout,             ///< over limits.timeout_s -> failed/, 75
+  Timeout,             ///< over limits.timeout_s -> failed/, 124 (not retryable)
   Poison,              ///< crashed the worker max_attempts times -> failed/, 70
   Internal,            ///< a bug -> failed/, 70
 };
