@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # The whole test suite: install dependencies, check formatting, build with warnings as errors
-# and run ctest; the container image's contents; a second build under AddressSanitizer +
-# UndefinedBehaviorSanitizer and ctest again; a ThreadSanitizer build and the concurrent
-# suites; a bounded fuzzing run. Exit status non-zero on any failure.
+# and run ctest; the job array on a single-node Slurm cluster; the container image built and
+# run with podman; a second build under AddressSanitizer + UndefinedBehaviorSanitizer and ctest
+# again; a ThreadSanitizer build and the concurrent suites; a bounded fuzzing run. Each stage
+# prints its time. Exit status non-zero on any failure.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -21,8 +22,17 @@ BUILD_DIR="$root/build" bash scripts/build.sh -DBLUENOISE_WERROR=ON -DBLUENOISE_
   -DBLUENOISE_BUILD_BENCH=ON
 ctest --test-dir "$root/build" --output-on-failure -j 2 --timeout 900
 
-echo "== container image contents (no Docker engine: debootstrap + chroot, UID 10001, tini as PID 1)"
-bash scripts/container-test.sh "$root/build/service/bluenoise"
+# stage_done NAME: the time since the previous stage ended (the first: since the start).
+stage_done() { echo "== $1: $((SECONDS - ${stage_started:-0})) s"; stage_started=$SECONDS; }
+stage_done "dependencies, format check, release build and tests"
+
+echo "== Slurm 22.05 job array (single node: 42 tasks, requeue, cancel, resubmit, two at once)"
+bash scripts/slurm-test.sh "$root/build/service/bluenoise"
+stage_done "Slurm job array"
+
+echo "== container image built with podman and run (uid 10001 under tini, volumes, health, stop)"
+bash scripts/container-test.sh
+stage_done "podman image"
 
 echo "== ASan+UBSan build and tests"
 BUILD_DIR="$root/build-asan" BUILD_TYPE=RelWithDebInfo bash scripts/build.sh \
@@ -30,6 +40,8 @@ BUILD_DIR="$root/build-asan" BUILD_TYPE=RelWithDebInfo bash scripts/build.sh \
   -DBLUENOISE_BUILD_BENCH=OFF
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j 2 --timeout 1800
+
+stage_done "ASan+UBSan"
 
 echo "== ThreadSanitizer build (against a oneTBB rebuilt with TSan) and the concurrent tests"
 # Debian's libtbb is not instrumented, so TSan would report TBB's own task hand-off as races;
@@ -45,5 +57,8 @@ TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
   ctest --test-dir "$root/build-tsan" --output-on-failure -j 2 --timeout 1800 \
   -R "^($(IFS='|'; echo "${tsan_tests[*]}"))\."
 
+stage_done "TSan"
+
 echo "== fuzzing (libFuzzer + ASan + UBSan, 60 s per target)"
 bash scripts/fuzz.sh 60
+stage_done "fuzzing"
