@@ -129,5 +129,65 @@ TEST(Geodesic, RelaxFieldGivesTheNearestSourceDistance) {
   }
 }
 
+TEST(Geodesic, SurfaceBallHoldsEveryVertexWithinTheRadiusAndNoFarOnes) {
+  // On a plane the geodesic distance is the Euclidean one: the ball of radius r holds every
+  // vertex closer than r, and none farther than r + the longest edge.
+  const TriangleMesh grid = make_grid(40);
+  const VertexAdjacency adjacency(grid);
+  GeodesicSearch search(grid, adjacency, Geodesic::Dijkstra);
+  const double edge = std::sqrt(2.0) / 40;
+  for (Index source : {Index(0), Index(41 * 20 + 20), Index(41 * 5 + 33)}) {
+    const double r = 0.23;
+    search.ball(source, r);
+    std::vector<std::uint8_t> in(grid.positions.size(), 0);
+    for (const auto& visit : search.visited()) {
+      in[visit.vertex] = 1;
+      EXPECT_DOUBLE_EQ(visit.distance,
+                       (grid.positions[visit.vertex] - grid.positions[source]).norm());
+    }
+    for (std::size_t v = 0; v < grid.positions.size(); ++v) {
+      const double d = (grid.positions[v] - grid.positions[source]).norm();
+      if (d < r) {
+        EXPECT_TRUE(in[v]) << v;
+      }
+      if (d >= r + edge) {
+        EXPECT_FALSE(in[v]) << v;
+      }
+    }
+  }
+}
+
+TEST(Geodesic, SurfaceBallDoesNotCrossAThinWall) {
+  // A plate 0.2 thick. From the top vertex farthest from every wall (rim or hole), the vertex
+  // below it is 0.2 away in space but farther than twice the wall distance along the surface:
+  // a ball wider than the thickness and short of the walls must not reach it.
+  const TriangleMesh plate =
+      subdivide_midpoint(make_plate_with_holes(1), {.mode = SubdivisionMode::Uniform, .levels = 3})
+          .mesh;
+  const VertexAdjacency adjacency(plate);
+  const auto& p = plate.positions;
+  double longest = 0;
+  for (const auto& t : plate.triangles)
+    for (int i = 0; i < 3; ++i) longest = std::max(longest, (p[t[i]] - p[t[(i + 1) % 3]]).norm());
+  Index top = 0;
+  double best = 0;
+  for (std::size_t v = 0; v < p.size(); ++v) {
+    if (p[v].z() != 0.2) continue;
+    double wall = GeodesicSearch::kInfinity;
+    for (std::size_t w = 0; w < p.size(); ++w)
+      if (p[w].z() > 0.0 && p[w].z() < 0.2) wall = std::min(wall, (p[w] - p[v]).norm());
+    if (wall > best) best = wall, top = Index(v);
+  }
+  Index bottom = 0;
+  for (std::size_t v = 0; v < p.size(); ++v)
+    if (p[v].z() == 0.0 && (p[v] - p[top]).norm() < (p[bottom] - p[top]).norm()) bottom = Index(v);
+  const double radius = best - 2 * longest;
+  ASSERT_GT(radius, (p[bottom] - p[top]).norm()) << "the plate is too coarse for this test";
+  GeodesicSearch search(plate, adjacency, Geodesic::Fmm);
+  search.ball(top, radius);
+  EXPECT_GT(search.visited().size(), 10u);
+  for (const auto& visit : search.visited()) EXPECT_NE(visit.vertex, bottom);
+}
+
 }  // namespace
 }  // namespace bluenoise
