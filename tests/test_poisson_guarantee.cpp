@@ -193,6 +193,22 @@ TEST(PoissonGuarantee, SpherePlaneSectionAndChord) {
     }
 }
 
+TEST(PoissonGuarantee, ThePlaneSectionCheckCatchesThePaperMetric) {
+  // The detector has teeth: with the paper's test (graph distances on M_sub, which overestimate)
+  // the plane section proves many pairs closer than max(R) along the surface.
+  const TriangleMesh sphere = make_shape("sphere");
+  PipelineOptions options;
+  options.sampling.target_samples = 2000;
+  options.sampling.seed = 1;
+  options.sampling.geodesic = Geodesic::Dijkstra;
+  options.sampling.conflict = ConflictMetric::Search;
+  const SampleSet s = sample_mesh(sphere, options).samples;
+  std::size_t violations = 0;
+  for (const Pair& p : close_pairs(s, 1.0))
+    violations += plane_section_length(sphere, s.positions[p.s], s.positions[p.t]) < p.limit;
+  EXPECT_GT(violations, 100u);
+}
+
 TEST(PoissonGuarantee, OpenTubeExactUnrolledDistance) {
   const int segments = 24;
   const double r = 0.5;

@@ -22,7 +22,12 @@
 namespace bluenoise {
 
 /// h_sub = kAutoEdgeFraction * R_min for `subdivision = auto`; chosen from the measured
-/// quality-vs-cost curve in bench/results/subdivision_curve.md.
+/// quality-vs-cost curve in bench/results/subdivision_curve.md (bench/run_subdivision_curve.sh).
+/// With the chord conflict test (docs/sampling.md) the metric is exact on smooth parts at any
+/// density, yet coarser M_sub still loses packing: vertex-restricted candidates leave holes, so
+/// the count and rho fall (icosphere, --uniform, N = 1000: 61 vertices per sample rho 0.753,
+/// count 0.99 N; 46: 0.743, 0.96 N; 15: 0.725, 0.92 N). 0.5 is the coarsest fraction that keeps
+/// rho >= 0.75 there; corners and crease gaps hold at every fraction measured.
 inline constexpr double kAutoEdgeFraction = 0.5;
 
 enum class FeatureMode {
