@@ -34,16 +34,21 @@ tsv="$outdir/runs.tsv"
 : >"$tsv"
 arm="$BN_MESHES/armadillo.obj"
 
+# sample_runs CASE KEY INPUT N: `runs` timed runs of bluenoise sample (default options).
+sample_runs() {
+  local c="$1" key="$2" input="$3" n="$4" i
+  for ((i = 1; i <= runs; i++)); do
+    bench_say "$c run $i"
+    bench_run "$tsv" "$c" "$i" "$outdir/logs/${key}_$i.log" "$outdir/reports/${key}_$i.json" -- \
+      "$BN_BIN" sample "$input" -n "$n" -o "$outdir/points/$key.ply" --threads "$BN_THREADS" \
+      --report "$outdir/reports/${key}_$i.json"
+  done
+}
+
 load_before="$(bench_loadavg)"
 started="$(date -Iseconds)"
 for n in "${ns[@]}"; do
-  for ((i = 1; i <= runs; i++)); do
-    c="armadillo N=$n"
-    bench_say "$c run $i"
-    bench_run "$tsv" "$c" "$i" "$outdir/logs/armadillo_${n}_$i.log" "$outdir/reports/armadillo_${n}_$i.json" -- \
-      "$BN_BIN" sample "$arm" -n "$n" -o "$outdir/points/armadillo_$n.ply" --threads "$BN_THREADS" \
-      --report "$outdir/reports/armadillo_${n}_$i.json"
-  done
+  sample_runs "armadillo N=$n" "armadillo_$n" "$arm" "$n"
 done
 load_mid="$(bench_loadavg)"
 
@@ -81,13 +86,7 @@ if [[ "${SCALING_SKIP_BIG:-0}" != 1 ]]; then
   for input in "$arm" "$x4" "$refined"; do
     [[ -f "$input" ]] || continue
     tag="$(basename "${input%.*}")"
-    for ((i = 1; i <= runs; i++)); do
-      c="faces $tag N=$faces_n"
-      bench_say "$c run $i"
-      bench_run "$tsv" "$c" "$i" "$outdir/logs/faces_${tag}_$i.log" "$outdir/reports/faces_${tag}_$i.json" -- \
-        "$BN_BIN" sample "$input" -n "$faces_n" -o "$outdir/points/faces_$tag.ply" --threads "$BN_THREADS" \
-        --report "$outdir/reports/faces_${tag}_$i.json"
-    done
+    sample_runs "faces $tag N=$faces_n" "faces_$tag" "$input" "$faces_n"
   done
 fi
 load_after="$(bench_loadavg)"
