@@ -3,7 +3,8 @@
 # Builds docker/Dockerfile with podman and checks the running container.
 #
 # Usage (as root): scripts/container-test.sh       Environment: BLUENOISE_IMAGE (default
-# localhost/bluenoise:ci), BLUENOISE_PODMAN_CACHE (default build-podman/, scratch files).
+# localhost/bluenoise:ci), BLUENOISE_PODMAN_CACHE (default build-podman/, scratch files),
+# BLUENOISE_NO_BUILD=1 (check an image built before instead of building).
 #
 # First scripts/podman-setup.sh (host settings, local base images; skipped when done), then
 # `podman build --format docker --pull=never` (docker format: OCI drops the HEALTHCHECK), then:
@@ -21,23 +22,8 @@ name=bluenoise-ci
 volume=bluenoise-ci-spool
 started=$SECONDS
 
-passed=0
-failed=0
-pass() { echo "PASS: $*"; passed=$((passed + 1)); }
-fail() { echo "FAIL: $*"; failed=$((failed + 1)); }
-check() {  # check DESCRIPTION COMMAND...: PASS if the command succeeds
-  local what="$1"
-  shift
-  if "$@"; then pass "$what"; else fail "$what"; fi
-}
-wait_for() {  # wait_for SECONDS COMMAND...: polls every 0.2 s until it succeeds or time is up
-  local deadline=$((SECONDS + $1))
-  shift
-  until "$@"; do
-    [ $SECONDS -lt $deadline ] || return 1
-    sleep 0.2
-  done
-}
+# shellcheck source=scripts/check-lib.sh
+source "$root/scripts/check-lib.sh"
 finished=""
 cleanup() {
   podman rm -f -t 0 "$name" "$name-bind" >/dev/null 2>&1 || true
@@ -54,8 +40,12 @@ trap "exit 130" INT TERM
 bash "$root/scripts/podman-setup.sh"
 echo "== podman build --format docker --pull=never -f docker/Dockerfile -t $image ."
 build_started=$SECONDS
-podman build --format docker --pull=never -f "$root/docker/Dockerfile" -t "$image" "$root" \
-  >"$cache/build.log" 2>&1 || { tail -30 "$cache/build.log"; exit 1; }
+if [ -n "${BLUENOISE_NO_BUILD:-}" ] && podman image exists "$image"; then
+  echo "BLUENOISE_NO_BUILD: checking $image as it is"  # re-running the checks only
+else
+  podman build --format docker --pull=never -f "$root/docker/Dockerfile" -t "$image" "$root" \
+    >"$cache/build.log" 2>&1 || { tail -30 "$cache/build.log"; exit 1; }
+fi
 echo "podman build: $((SECONDS - build_started)) s, image $(podman image inspect --format \
   '{{.Size}}' "$image" | awk '{ printf "%.0f MB", $1 / 1e6 }')"
 check "the build prints no useradd warning" eval '! grep -q "useradd warning" "$cache/build.log"'
@@ -136,9 +126,10 @@ check "job cube-300 reaches done/ on the named volume" \
   wait_for 60 in_spool "$name" done/cube-300.json
 check_result "$name" cube-300
 
-# A job still running at `podman stop`: finished within the drain timeout, or released.
+# A job still running at `podman stop`: it finishes within the drain timeout (8 s) and is
+# committed, or it is released back to inbox/. Its sampling stage takes ~1-3 s here.
 drop_job "$name" sphere-drain sphere.ply \
-  '"target_samples": 1000000, "features": false, "subdivision": 5, "seed": 1'
+  '"target_samples": 150000, "features": false, "subdivision": 4, "seed": 1'
 sampling() { podman logs "$name" 2>&1 | grep -q '"job":"sphere-drain.json".*"stage":"classify"'; }
 check "job sphere-drain is claimed and reaches dart throwing" wait_for 60 sampling
 stop_started=$SECONDS

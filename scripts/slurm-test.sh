@@ -12,7 +12,8 @@
 # state and exit code, every result against config/result.schema.json and every output's
 # sha256; submits the array again (every task exits with its committed outcome, nothing runs,
 # no result changes); and runs two arrays over one manifest into one fresh output root at
-# once (each job runs once, both arrays end with the same exit codes). The daemons are stopped
+# once, one task of each at a time (each job runs once, both arrays end with the same exit
+# codes). The daemons are stopped
 # on exit, always. Work files in build-slurm/ (BLUENOISE_SLURM_DIR).
 set -euo pipefail
 
@@ -23,7 +24,8 @@ main() {
   work="$(realpath -m "${BLUENOISE_SLURM_DIR:-$root/build-slurm}")"
   array_script="$root/docker/array/slurm-array.sh"
   started=$SECONDS
-  passed=0 failed=0
+  # shellcheck source=scripts/check-lib.sh
+  source "$root/scripts/check-lib.sh"
   [ "$(id -u)" -eq 0 ] || { echo "FAIL: must run as root"; exit 1; }
   [ -x "$BLUENOISE" ] || { echo "FAIL: no binary at $BLUENOISE"; exit 1; }
   bash "$root/scripts/install-deps.sh" test-packages.txt
@@ -73,8 +75,12 @@ main() {
 
   echo "== arrays C and D at once over one manifest, one fresh output root"
   rm -rf "$work/array/outputs" "$work/array/logs"
-  C="$(bash "$array_script" "$work/array" "${sbatch_opts[@]}")"
-  D="$(bash "$array_script" "$work/array" "${sbatch_opts[@]}")"
+  # %1: one task of each at a time, so that the two run side by side, in step.
+  C="$(bash "$array_script" "$work/array" "${sbatch_opts[@]}" --array="0-$((n - 1))%1")"
+  D="$(bash "$array_script" "$work/array" "${sbatch_opts[@]}" --array="0-$((n - 1))%1")"
+  check "arrays $C and $D run at the same time" \
+    wait_for 60 eval '[ -n "$(squeue -h -j "$C" -t RUNNING -o %i)" ] && [ -n "$(squeue -h -j "$D" -t RUNNING -o %i)" ]'
+
   wait_array "$C"
   wait_array "$D"
   check_array "$C" "array C"
@@ -88,21 +94,6 @@ main() {
   [ "$failed" -eq 0 ]
 }
 
-pass() { echo "PASS: $*"; passed=$((passed + 1)); }
-fail() { echo "FAIL: $*"; failed=$((failed + 1)); }
-check() {  # check DESCRIPTION COMMAND...: PASS if the command succeeds
-  local what="$1"
-  shift
-  if "$@"; then pass "$what"; else fail "$what"; fi
-}
-wait_for() {  # wait_for SECONDS COMMAND...: polls every 0.2 s until it succeeds or time is up
-  local deadline=$((SECONDS + $1))
-  shift
-  until "$@"; do
-    [ $SECONDS -lt $deadline ] || return 1
-    sleep 0.2
-  done
-}
 cleanup() {
   bash "$root/scripts/slurm-cluster.sh" stop "$work/cluster" || true
   if [ -z "$finished" ]; then
@@ -167,7 +158,8 @@ for line in open(expected):
             bad.append(f"{job_id}: {o['path']} does not match its sha256/bytes")
     if status == "succeeded" and not r.get("outputs"):
         bad.append(f"{job_id}: no outputs")
-print("\n".join(bad))
+for b in bad:
+    print(b)
 sys.exit(1 if bad else 0)
 PY
 }
@@ -220,3 +212,4 @@ make_array() {
 }
 
 main "$@"
+exit  # nothing after main is read, even if this file is edited while it runs
