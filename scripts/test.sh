@@ -17,6 +17,12 @@ fi
 echo "== clang-format check"
 git ls-files '*.cpp' '*.h' | xargs clang-format --dry-run --Werror
 
+# The podman stage's base images (debootstrap: mostly download and unpack, ~3 min) are made in
+# the background while the release build compiles.
+mkdir -p "$root/build-podman"
+bash scripts/podman-setup.sh >"$root/build-podman/setup.log" 2>&1 &
+podman_setup=$!
+
 echo "== release build (-Werror) and tests"
 BUILD_DIR="$root/build" bash scripts/build.sh -DBLUENOISE_WERROR=ON -DBLUENOISE_BUILD_TESTS=ON \
   -DBLUENOISE_BUILD_BENCH=ON
@@ -26,13 +32,23 @@ ctest --test-dir "$root/build" --output-on-failure -j 2 --timeout 900
 stage_done() { echo "== $1: $((SECONDS - ${stage_started:-0})) s"; stage_started=$SECONDS; }
 stage_done "dependencies, format check, release build and tests"
 
+# The podman stage (mostly the image's compile) runs in the background during the Slurm
+# stage (mostly waiting for the scheduler); its output is printed when it ends.
+wait "$podman_setup" || { cat "$root/build-podman/setup.log"; exit 1; }
+bash scripts/container-test.sh >"$root/build-podman/container-test.log" 2>&1 &
+container_test=$!
+
 echo "== Slurm 22.05 job array (single node: 42 tasks, requeue, cancel, resubmit, two at once)"
 bash scripts/slurm-test.sh "$root/build/service/bluenoise"
-stage_done "Slurm job array"
+stage_done "Slurm job array (with the podman build in the background)"
 
 echo "== container image built with podman and run (uid 10001 under tini, volumes, health, stop)"
-bash scripts/container-test.sh
-stage_done "podman image"
+container_status=0
+wait "$container_test" || container_status=$?
+grep -v -e 'level=warning msg="Error validating CNI' -e 'unable to get systemd connection' \
+  "$root/build-podman/container-test.log" || true
+[ "$container_status" -eq 0 ]
+stage_done "podman image (the rest of it)"
 
 echo "== ASan+UBSan build and tests"
 BUILD_DIR="$root/build-asan" BUILD_TYPE=RelWithDebInfo bash scripts/build.sh \
