@@ -9,8 +9,17 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 bash scripts/install-deps.sh build-packages.txt test-packages.txt
 
-if [ ! -d ../shared/meshes ] && [ -z "${BLUENOISE_MESHES:-}" ]; then
-  echo "NOTE: ../shared/meshes is absent: tests that need the real meshes will be SKIPPED" >&2
+# CI needs the real meshes: without them the tests that read them fail (not skip).
+# BLUENOISE_REQUIRE_MESHES=0 turns that back into skipping, for a local run without them.
+export BLUENOISE_REQUIRE_MESHES="${BLUENOISE_REQUIRE_MESHES:-1}"
+meshes="${BLUENOISE_MESHES:-../shared/meshes}"
+if [ ! -d "$meshes" ]; then
+  if [ "$BLUENOISE_REQUIRE_MESHES" != 0 ]; then
+    echo "ERROR: the shared test meshes ($meshes) are absent; set BLUENOISE_MESHES, or" \
+      "BLUENOISE_REQUIRE_MESHES=0 to skip the tests that need them" >&2
+    exit 1
+  fi
+  echo "NOTE: $meshes is absent: tests that need the real meshes will be SKIPPED" >&2
 fi
 
 echo "== clang-format check"

@@ -10,15 +10,12 @@ target_compile_definitions(bluenoise_test_support PRIVATE BLUENOISE_MESH_DIR="${
 target_link_libraries(bluenoise_test_support PUBLIC GTest::gtest nlohmann_json::nlohmann_json bluenoise_flags)
 
 # In-memory FileSystem for the scheduler tests (service/include/bluenoise/service/file_system.h).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/memory_file_system.cpp)
-  add_library(bluenoise_memory_fs STATIC memory_file_system.cpp)
-  target_link_libraries(bluenoise_memory_fs PUBLIC bluenoise::service PRIVATE bluenoise_flags)
-else()
-  add_library(bluenoise_memory_fs INTERFACE)
-endif()
+add_library(bluenoise_memory_fs STATIC memory_file_system.cpp)
+target_link_libraries(bluenoise_memory_fs PUBLIC bluenoise::service PRIVATE bluenoise_flags)
 target_include_directories(bluenoise_memory_fs INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
-# One GoogleTest executable per module.
+# One GoogleTest executable per module. Every name must have its .cpp and every test_*.cpp must
+# be listed: a missing or forgotten file stops the configure instead of silently dropping tests.
 set(BLUENOISE_TESTS
   test_mesh_io
   test_mesh_repair
@@ -27,14 +24,12 @@ set(BLUENOISE_TESTS
   test_classification
   test_geodesic
   test_sampling
-  test_pipeline
   test_shared_meshes
   test_cli
   test_analysis
   test_job
   test_config
   test_file_system
-  test_spool
   test_scheduler
   test_service
   test_run_one
@@ -43,18 +38,33 @@ set(BLUENOISE_TESTS
   test_faults
   test_triangulation
   test_spectrum
+  test_sha256
+  test_determinism
+  test_remesh_topology
 )
-foreach(name IN LISTS BLUENOISE_TESTS)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
-    add_executable(${name} ${name}.cpp)
-    target_link_libraries(${name} PRIVATE bluenoise::core bluenoise::service bluenoise_test_support
-                          bluenoise_memory_fs GTest::gtest_main bluenoise_flags)
-    add_dependencies(${name} bluenoise)
-    gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
+file(GLOB bluenoise_test_sources RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+list(REMOVE_ITEM bluenoise_test_sources test_support.cpp)
+foreach(file IN LISTS bluenoise_test_sources)
+  string(REGEX REPLACE "\\.cpp$" "" name "${file}")
+  if(NOT name IN_LIST BLUENOISE_TESTS AND NOT name IN_LIST BLUENOISE_EXTRA_TESTS)
+    message(FATAL_ERROR "tests/${file} is not listed in tests/CMakeLists.txt")
   endif()
 endforeach()
+foreach(name IN LISTS BLUENOISE_TESTS)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE bluenoise::core bluenoise::service bluenoise_test_support
+                        bluenoise_memory_fs GTest::gtest_main bluenoise_flags)
+  add_dependencies(${name} bluenoise)
+  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
+endforeach()
+
+# With BLUENOISE_REQUIRE_MESHES set, a test that needs the shared meshes fails when they are
+# absent (tests/test_support.h); scripts/test.sh sets it for CI.
+add_test(NAME meshes_required_fail_when_absent
+         COMMAND test_mesh_io --gtest_filter=MeshIoShared.DocumentedCountsAndFormats)
+set_tests_properties(meshes_required_fail_when_absent PROPERTIES WILL_FAIL TRUE ENVIRONMENT
+                     "BLUENOISE_MESHES=${CMAKE_CURRENT_BINARY_DIR}/no-such-folder;BLUENOISE_REQUIRE_MESHES=1")
 
 # libFuzzer targets (built with clang by scripts/fuzz.sh) and their corpus replayed as tests.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
-  add_subdirectory(fuzz)
-endif()
+add_subdirectory(fuzz)

@@ -25,6 +25,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The huge-count inputs must be refused from the header, before any work proportional to the
+// counts: zero-filling the 24-96 GB they declare takes minutes, reading a small file
+// milliseconds. The limit sits far between the two and scales with sanitizers (kSlowdown), so a
+// loaded machine does not fail it while a count-sized allocation still would.
+constexpr std::chrono::duration<double> kNoBulkWorkLimit{10.0 * testing::kSlowdown};
+
 LoadedMesh read_text(const std::string& text, const std::string& name) {
   return read_mesh_from_memory(text, name);
 }
@@ -317,7 +323,7 @@ TEST(MeshIoPly, RejectsMalformedHeadersAndAsciiBodies) {
       "ply\nformat ascii 1.0\nelement face 3000000000\n"
       "property list uchar int vertex_indices\nend_header\n3 0 1 2\n",
       "hugefaces.ply");
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(1));
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, kNoBulkWorkLimit);
 }
 
 // --- STL ---------------------------------------------------------------------------------------
@@ -403,7 +409,7 @@ TEST(MeshIoErrors, AbsurdHeaderCountsFailFastWithoutAllocating) {
   const std::string msg = expect_invalid("OFF 1000000000 1000000000 0\n", "huge.off");
   EXPECT_NE(msg.find("1000000000"), std::string::npos) << msg;
   expect_invalid("OFF\n1000000000 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "huge2.off");
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(1));
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, kNoBulkWorkLimit);
 }
 
 TEST(MeshIoErrors, GarbageBytesAreRejectedWhateverTheExtension) {
@@ -497,19 +503,32 @@ TEST(MeshIoShared, DocumentedCountsAndFormats) {
 
 TEST(MeshIoShared, EveryFileReadsOrFailsWithInvalidInput) {
   BLUENOISE_REQUIRE_SHARED_MESHES();
+  std::size_t files = 0, read_ok = 0, with_faces = 0;
+  std::vector<std::string> refused;
   for (const auto& entry : fs::directory_iterator(testing::shared_mesh_dir())) {
     const std::string ext = entry.path().extension().string();
     if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl") continue;
     SCOPED_TRACE(entry.path().filename().string());
+    ++files;
     try {
       const LoadedMesh m = read_mesh(entry.path());
       for (const Triangle& t : m.mesh.triangles)
         for (Index v : t) ASSERT_LT(v, m.mesh.positions.size());
       for (const Vec3& p : m.mesh.positions) ASSERT_TRUE(p.allFinite());
+      ++read_ok;
+      if (!m.mesh.triangles.empty()) ++with_faces;
     } catch (const Error& e) {
       EXPECT_EQ(e.code(), ErrorCode::InvalidInput) << e.what();
+      refused.push_back(entry.path().filename().string());
     }
   }
+  // Floors, so that a walk over an empty folder or a reader refusing everything cannot pass:
+  // ../shared/meshes/SOURCES.md lists 23 mesh files, of which only bad_invalid.off cannot be
+  // parsed and only bad_points_only.ply has no faces.
+  EXPECT_GE(files, 23u);
+  EXPECT_EQ(refused, std::vector<std::string>{"bad_invalid.off"});
+  EXPECT_EQ(read_ok, files - 1);
+  EXPECT_EQ(with_faces, files - 2);
 }
 
 // --- Writers

@@ -575,8 +575,10 @@ TEST(Reliability, ASurvivorRequeuesTheClaimsOfAnInstanceKilledWhileHoldingThem) 
               victim_id.c_str(), recovery_s);
   ASSERT_TRUE(recovered) << "claimed/" << victim_id << "/ and its lock are still there\n"
                          << h.spool_summary() << fleet.log_tails();
-  // One stale-check period plus a loop turn; the slack covers a loaded 2-core machine.
-  EXPECT_LE(recovery_s, stale_check_s + 1.5) << "recovery must come at the next stale check";
+  // One stale-check period plus a loop turn; the slack covers a loaded 2-core machine and
+  // scales with sanitizers (kSlowdown), whose instances run their loop turns that much slower.
+  EXPECT_LE(recovery_s, (stale_check_s + 1.5) * kSlowdown)
+      << "recovery must come at the next stale check";
 
   std::set<std::string> rolled_forward;
   for (const std::string& name : held) {

@@ -571,12 +571,15 @@ TEST(Service, SigtermDuringALongJobGivesItBackAndExitsZero) {
                          "job_started for long.json"));
   EXPECT_EQ(h.locations("long.json"), Strings{"claimed"});
   const auto signalled = Clock::now();
-  const std::optional<int> code = h.stop(SIGTERM, 15);
+  const std::optional<int> code = h.stop(SIGTERM, 15 * bluenoise::testing::kSlowdown);
   const double took = seconds_since(signalled);
   EXPECT_EQ(code, 0);
   std::printf("[ timing  ] exit %.2f s after SIGTERM\n", took);
-  EXPECT_LT(took, 9.0) << "drain_timeout_s is 0.3 s: the job must be stopped well within Docker's "
-                          "10 s grace";
+  // Order, not only time: the job was cancelled (released, never committed), so the exit came
+  // before the job's end. The time bound (Docker's 10 s grace) scales with sanitizers.
+  EXPECT_FALSE(h.log_has("job_committed", "long.json")) << "the job ran to the end";
+  EXPECT_LT(took, 9.0 * bluenoise::testing::kSlowdown)
+      << "drain_timeout_s is 0.3 s: the job must be stopped well within Docker's 10 s grace";
 
   EXPECT_EQ(h.locations("long.json"), Strings{"inbox"}) << h.spool_summary();
   EXPECT_FALSE(entry_exists(h.result_path("long.json")));

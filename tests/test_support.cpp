@@ -2,6 +2,7 @@
 #include "test_support.h"
 
 #include <cstdlib>
+#include <string_view>
 
 namespace bluenoise::testing {
 
@@ -14,6 +15,11 @@ std::filesystem::path shared_mesh_dir() {
 }
 
 std::filesystem::path shared_mesh(const std::string& file) { return shared_mesh_dir() / file; }
+
+bool shared_meshes_required() {
+  const char* env = std::getenv("BLUENOISE_REQUIRE_MESHES");
+  return env != nullptr && *env != '\0' && std::string_view(env) != "0";
+}
 
 std::filesystem::path bluenoise_binary() {
   const char* env = std::getenv("BLUENOISE_BIN");

@@ -29,6 +29,9 @@ inline constexpr double kSlowdown = 1.0;
 std::filesystem::path shared_mesh_dir();
 /// Path of one shared mesh; calls GTEST_SKIP-worthy failure text via `why` when missing.
 std::filesystem::path shared_mesh(const std::string& file);
+/// True when $BLUENOISE_REQUIRE_MESHES is set and not "0" (scripts/test.sh sets it, so CI fails
+/// instead of skipping when the shared meshes are absent).
+bool shared_meshes_required();
 /// The `bluenoise` executable under test ($BLUENOISE_BIN, else the one this build made).
 std::filesystem::path bluenoise_binary();
 /// The project's source directory (config/, tests/ and the rest), fixed at configure time.
@@ -43,10 +46,16 @@ std::map<std::string, std::string> validate_json_schema(
 
 }  // namespace bluenoise::testing
 
-/// Skips the current test with a clear message when ../shared/meshes is absent.
-#define BLUENOISE_REQUIRE_SHARED_MESHES()                                                  \
-  do {                                                                                     \
-    if (::bluenoise::testing::shared_mesh_dir().empty())                                   \
-      GTEST_SKIP() << "shared meshes folder absent (expected ../shared/meshes beside the " \
-                      "source tree or $BLUENOISE_MESHES): test needs the real meshes";     \
+/// Skips the current test with a clear message when ../shared/meshes is absent; fails it
+/// instead when the meshes are required (shared_meshes_required()).
+#define BLUENOISE_REQUIRE_SHARED_MESHES()                                                     \
+  do {                                                                                        \
+    if (::bluenoise::testing::shared_mesh_dir().empty()) {                                    \
+      if (::bluenoise::testing::shared_meshes_required())                                     \
+        GTEST_FAIL() << "shared meshes folder absent (expected ../shared/meshes beside "      \
+                        "the source tree or $BLUENOISE_MESHES) and BLUENOISE_REQUIRE_MESHES " \
+                        "is set";                                                             \
+      GTEST_SKIP() << "shared meshes folder absent (expected ../shared/meshes beside the "    \
+                      "source tree or $BLUENOISE_MESHES): test needs the real meshes";        \
+    }                                                                                         \
   } while (0)
