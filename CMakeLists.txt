@@ -24,6 +24,9 @@ find_package(OpenMesh REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
 
 # Project-wide warning/sanitizer flags go through one interface target, not global state.
 add_library(bluenoise_flags INTERFACE)

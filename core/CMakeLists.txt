@@ -18,5 +18,35 @@ add_library(bluenoise_core
   src/svg_plot.cpp
 )
 add_library(bluenoise::core ALIAS bluenoise_core)
-target_include_directories(bluenoise_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(bluenoise_core PUBLIC Eigen3::Eigen PRIVATE TBB::tbb bluenoise_flags)
+target_include_directories(bluenoise_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# bluenoise_flags (warnings, sanitizers) is for this build only, not for consumers of the package.
+target_link_libraries(bluenoise_core PUBLIC Eigen3::Eigen PRIVATE TBB::tbb $<BUILD_INTERFACE:bluenoise_flags>)
+set_target_properties(bluenoise_core PROPERTIES EXPORT_NAME core)
+
+# libigl-style entry point: Eigen V/F matrices in, sample matrices out (bluenoise/eigen_api.h).
+target_sources(bluenoise_core PRIVATE src/eigen_api.cpp)
+
+# OpenMesh adapter in its own target, so that only its users need OpenMesh (bluenoise/openmesh.h).
+add_library(bluenoise_openmesh src/openmesh_adapter.cpp)
+add_library(bluenoise::openmesh ALIAS bluenoise_openmesh)
+target_link_libraries(bluenoise_openmesh PUBLIC bluenoise_core OpenMeshCore
+                      PRIVATE $<BUILD_INTERFACE:bluenoise_flags>)
+set_target_properties(bluenoise_openmesh PROPERTIES EXPORT_NAME openmesh)
+
+# `cmake --install`: headers, the libraries and a relocatable package (docs/library.md):
+# find_package(bluenoise) gives bluenoise::core; bluenoise::openmesh when OpenMesh is found.
+install(TARGETS bluenoise_core EXPORT bluenoiseTargets)
+install(TARGETS bluenoise_openmesh EXPORT bluenoiseOpenMeshTargets)
+install(DIRECTORY include/bluenoise TYPE INCLUDE FILES_MATCHING PATTERN "*.h")
+set(bluenoise_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/bluenoise)
+install(EXPORT bluenoiseTargets NAMESPACE bluenoise:: DESTINATION ${bluenoise_cmake_dir})
+install(EXPORT bluenoiseOpenMeshTargets NAMESPACE bluenoise:: DESTINATION ${bluenoise_cmake_dir})
+configure_package_config_file(cmake/bluenoiseConfig.cmake.in
+                              ${CMAKE_CURRENT_BINARY_DIR}/bluenoiseConfig.cmake
+                              INSTALL_DESTINATION ${bluenoise_cmake_dir})
+# 0.x: minor versions may break the API, so only the same major.minor is compatible.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/bluenoiseConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bluenoiseConfig.cmake
+        ${CMAKE_CURRENT_BINARY_DIR}/bluenoiseConfigVersion.cmake DESTINATION ${bluenoise_cmake_dir})

@@ -41,7 +41,10 @@ set(BLUENOISE_TESTS
   test_sha256
   test_determinism
   test_remesh_topology
+  test_eigen_api
 )
+# Tests with their own link line, defined below.
+set(BLUENOISE_EXTRA_TESTS test_openmesh)
 file(GLOB bluenoise_test_sources RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 list(REMOVE_ITEM bluenoise_test_sources test_support.cpp)
@@ -58,6 +61,19 @@ foreach(name IN LISTS BLUENOISE_TESTS)
   add_dependencies(${name} bluenoise)
   gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
 endforeach()
+
+add_executable(test_openmesh test_openmesh.cpp)
+target_link_libraries(test_openmesh PRIVATE bluenoise::openmesh GTest::gtest_main bluenoise_flags)
+gtest_discover_tests(test_openmesh TEST_PREFIX "test_openmesh." DISCOVERY_TIMEOUT 60)
+
+# A project outside this build, configured against `cmake --install` of it (tests/consumer/).
+# Not under sanitizers: the installed libraries would need the sanitizer runtime in the consumer.
+if(NOT BLUENOISE_SANITIZE)
+  add_test(NAME consumer_find_package
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/build_and_run.sh ${PROJECT_BINARY_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/consumer-work)
+  set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 300)
+endif()
 
 # With BLUENOISE_REQUIRE_MESHES set, a test that needs the shared meshes fails when they are
 # absent (tests/test_support.h); scripts/test.sh sets it for CI.
