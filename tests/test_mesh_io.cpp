@@ -326,6 +326,83 @@ TEST(MeshIoPly, RejectsMalformedHeadersAndAsciiBodies) {
   EXPECT_LT(std::chrono::steady_clock::now() - t0, kNoBulkWorkLimit);
 }
 
+/// A 3 x 1 grid in the plane z = 0: bottom row x = 0..3 (vertices 0-3), top row (4-7).
+std::string grid_vertices_ascii() {
+  std::string v;
+  for (int row = 0; row < 2; ++row)
+    for (int x = 0; x < 4; ++x)
+      v.append(std::to_string(x)).append(1, ' ').append(std::to_string(row)).append(" 0\n");
+  return v;
+}
+
+// The grid's three squares as strips: two strips in one item split by -1, one in a second item,
+// and a third item whose only triangle repeats a vertex (a stripifier's swap: no area).
+const std::vector<std::vector<int>> kGridStrips = {
+    {4, 0, 5, 1, -1, 5, 1, 6, 2}, {6, 2, 7, 3}, {3, 3, 7}};
+// What they mean, by hand: every second triangle reversed, so all face +z.
+const std::vector<Triangle> kGridTriangles = {{4, 0, 5}, {5, 0, 1}, {5, 1, 6},
+                                              {6, 1, 2}, {6, 2, 7}, {7, 2, 3}};
+
+void expect_grid_triangles(const LoadedMesh& m) {
+  ASSERT_EQ(m.mesh.positions.size(), 8u);
+  EXPECT_EQ(m.mesh.triangles, kGridTriangles);
+  double area = 0.0;
+  for (std::size_t t = 0; t < m.mesh.triangles.size(); ++t) {
+    const Triangle& tri = m.mesh.triangles[t];
+    const Vec3 n = (m.mesh.positions[tri[1]] - m.mesh.positions[tri[0]])
+                       .cross(m.mesh.positions[tri[2]] - m.mesh.positions[tri[0]]);
+    EXPECT_GT(n.z(), 0.0) << "triangle " << t << " faces -z";
+    area += 0.5 * n.norm();
+  }
+  EXPECT_DOUBLE_EQ(area, 3.0);
+}
+
+TEST(MeshIoPly, AsciiTristripsWithRestartsAndAlternatingOrientation) {
+  std::string body;
+  for (const auto& strip : kGridStrips) {
+    body += std::to_string(strip.size());
+    for (int v : strip) body.append(1, ' ').append(std::to_string(v));
+    body += "\n";
+  }
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+      "property float z\nelement tristrips 3\nproperty list int int vertex_indices\n"
+      "end_header\n" +
+      grid_vertices_ascii() + body;
+  expect_grid_triangles(read_text(ply, "strips.ply"));
+  // An index past the vertices is refused, naming the strip.
+  std::string bad = ply;
+  bad.replace(bad.rfind("3 3 7"), 5, "3 3 9");
+  const std::string msg = expect_invalid(bad, "badstrip.ply");
+  EXPECT_NE(msg.find("tristrip 2"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("out of range"), std::string::npos) << msg;
+}
+
+TEST(MeshIoPly, BinaryTristripsSignedAndUnsignedRestart) {
+  for (const bool unsigned_indices : {false, true}) {
+    SCOPED_TRACE(unsigned_indices ? "uint indices (-1 stored as 4294967295)" : "int indices");
+    std::string ply = std::string("ply\nformat binary_little_endian 1.0\nelement vertex 8\n") +
+                      "property float x\nproperty float y\nproperty float z\n" +
+                      "element tristrips 3\nproperty list uchar " +
+                      (unsigned_indices ? "uint" : "int") + " vertex_indices\nend_header\n";
+    for (int row = 0; row < 2; ++row)
+      for (int x = 0; x < 4; ++x)
+        for (const float c : {static_cast<float>(x), static_cast<float>(row), 0.0f})
+          put<float>(ply, c);
+    for (const auto& strip : kGridStrips) {
+      put<std::uint8_t>(ply, static_cast<std::uint8_t>(strip.size()));
+      for (int v : strip) {
+        if (unsigned_indices) {
+          put<std::uint32_t>(ply, static_cast<std::uint32_t>(v));
+        } else {
+          put<std::int32_t>(ply, v);
+        }
+      }
+    }
+    expect_grid_triangles(read_text(ply, "strips.ply"));
+  }
+}
+
 // --- STL ---------------------------------------------------------------------------------------
 
 TEST(MeshIoStl, BinaryWeldsByExactPositionEvenWithASolidHeader) {

@@ -535,6 +535,7 @@ class PlyReader {
     }
     bool vertices_done = false;
     bool faces_done = false;
+    bool strips_done = false;
     for (const PlyElement& e : elements_) {
       if (e.name == "vertex" && !vertices_done) {
         read_vertices(source, e);
@@ -542,6 +543,9 @@ class PlyReader {
       } else if (e.name == "face" && !faces_done) {
         read_faces(source, e);
         faces_done = true;
+      } else if (e.name == "tristrips" && !strips_done) {
+        read_tristrips(source, e);
+        strips_done = true;
       } else {
         skip_element(source, e);
       }
@@ -642,29 +646,26 @@ class PlyReader {
     }
   }
 
-  template <typename Source>
-  void read_faces(Source& source, const PlyElement& e) {
-    int slot = -1;
+  /// The slot of e's vertex_indices (or vertex_index) list property; -1 when it has none.
+  int index_list_slot(const PlyElement& e) const {
     for (std::size_t k = 0; k < e.properties.size(); ++k) {
       const PlyProperty& p = e.properties[k];
       if (p.name == "vertex_indices" || p.name == "vertex_index") {
         if (!p.is_list) b_.fail("header " + at_line(e.line), show(p.name) + " is not a list");
-        slot = static_cast<int>(k);
-        break;
+        return static_cast<int>(k);
       }
     }
-    if (e.count > 0 && slot < 0)
-      b_.fail("header " + at_line(e.line), "the face element has no vertex_indices list");
-    // A valid face holds at least three indices: cap the reservation accordingly.
-    std::uint64_t face_bytes = 0;
-    for (const PlyProperty& p : e.properties)
-      face_bytes += Source::kBinary ? ply_scalar_bytes(p.is_list ? p.count_type : p.type) : 2;
-    if (slot >= 0)
-      face_bytes += 3 * (Source::kBinary ? ply_scalar_bytes(e.properties[slot].type) : 2);
-    b_.reserve(b_.vertex_count(),
-               static_cast<std::size_t>(std::min<std::uint64_t>(
-                   e.count, source.remaining() / std::max<std::uint64_t>(face_bytes, 1))));
-    std::vector<Index> corners;
+    if (e.count > 0)
+      b_.fail("header " + at_line(e.line),
+              "the " + show(e.name) + " element has no vertex_indices list");
+    return -1;
+  }
+
+  /// Reads every item of `e`, skipping the properties other than the index list in `slot`; at
+  /// that list calls on_list(item, n, where), which reads the n values with index().
+  template <typename Source, typename OnList>
+  void read_index_lists(Source& source, const PlyElement& e, int slot, const char* item_name,
+                        OnList&& on_list) {
     for (std::uint64_t i = 0; i < e.count; ++i) {
       for (std::size_t k = 0; k < e.properties.size(); ++k) {
         const PlyProperty& p = e.properties[k];
@@ -677,22 +678,83 @@ class PlyReader {
           continue;
         }
         const std::uint64_t n = list_count(source, p, e, i);
-        const Where where{source.line(), "face", static_cast<std::size_t>(i)};
-        if (n < 3) b_.fail(where, "a face needs at least 3 vertices, found " + std::to_string(n));
         if constexpr (Source::kBinary) {
           if (n > source.remaining()) truncated(e, i);
         }
-        corners.clear();
-        for (std::uint64_t c = 0; c < n; ++c) {
-          const double v = value(source, p.type, e, i);
-          if (!(v >= 0.0) || v != std::floor(v) || v >= static_cast<double>(vertex_count_))
-            b_.fail(where, "vertex index " + std::to_string(v) + " out of range [0, " +
-                               std::to_string(vertex_count_) + ")");
-          corners.push_back(static_cast<Index>(v));
-        }
-        b_.add_polygon(corners);
+        on_list(i, n, Where{source.line(), item_name, static_cast<std::size_t>(i)});
       }
     }
+  }
+
+  /// A vertex index read from a list: an integer in [0, vertex count), else fails at `where`.
+  Index checked_index(double v, const Where& where) const {
+    if (!(v >= 0.0) || v != std::floor(v) || v >= static_cast<double>(vertex_count_))
+      b_.fail(where, "vertex index " + std::to_string(v) + " out of range [0, " +
+                         std::to_string(vertex_count_) + ")");
+    return static_cast<Index>(v);
+  }
+
+  template <typename Source>
+  void read_faces(Source& source, const PlyElement& e) {
+    const int slot = index_list_slot(e);
+    // A valid face holds at least three indices: cap the reservation accordingly.
+    std::uint64_t face_bytes = 0;
+    for (const PlyProperty& p : e.properties)
+      face_bytes += Source::kBinary ? ply_scalar_bytes(p.is_list ? p.count_type : p.type) : 2;
+    if (slot >= 0)
+      face_bytes += 3 * (Source::kBinary ? ply_scalar_bytes(e.properties[slot].type) : 2);
+    b_.reserve(b_.vertex_count(),
+               static_cast<std::size_t>(std::min<std::uint64_t>(
+                   e.count, source.remaining() / std::max<std::uint64_t>(face_bytes, 1))));
+    const PlyScalar type = slot >= 0 ? e.properties[slot].type : PlyScalar::Int32;
+    std::vector<Index> corners;
+    read_index_lists(
+        source, e, slot, "face", [&](std::uint64_t i, std::uint64_t n, const Where& where) {
+          if (n < 3) b_.fail(where, "a face needs at least 3 vertices, found " + std::to_string(n));
+          corners.clear();
+          for (std::uint64_t c = 0; c < n; ++c)
+            corners.push_back(checked_index(value(source, type, e, i), where));
+          b_.add_polygon(corners);
+        });
+  }
+
+  /// The `tristrips` element (PLY's triangle strips, as MeshLab and the Stanford files write
+  /// them): each item is a list of vertex indices where -1 ends one strip and starts the next.
+  /// Strip v0 v1 v2 v3 ... gives the triangles (v0 v1 v2), (v2 v1 v3), (v2 v3 v4), ...: every
+  /// second one reversed, so that all share the first one's orientation. Triangles with a
+  /// repeated vertex (the stripifiers' swaps) have no area and are dropped. Each triangle counts
+  /// as one polygon of the file.
+  template <typename Source>
+  void read_tristrips(Source& source, const PlyElement& e) {
+    const int slot = index_list_slot(e);
+    const PlyScalar type = slot >= 0 ? e.properties[slot].type : PlyScalar::Int32;
+    // An unsigned list type stores -1 as its largest value.
+    const double restart_unsigned = type == PlyScalar::Uint32   ? 4294967295.0
+                                    : type == PlyScalar::Uint16 ? 65535.0
+                                    : type == PlyScalar::Uint8  ? 255.0
+                                                                : -1.0;
+    std::vector<Index> strip;
+    const auto emit = [&] {
+      for (std::size_t k = 0; k + 2 < strip.size(); ++k) {
+        Index a = strip[k], b = strip[k + 1];
+        const Index c = strip[k + 2];
+        if (k % 2 == 1) std::swap(a, b);
+        if (a != b && b != c && a != c) b_.add_polygon({a, b, c});
+      }
+      strip.clear();
+    };
+    read_index_lists(source, e, slot, "tristrip",
+                     [&](std::uint64_t i, std::uint64_t n, const Where& where) {
+                       for (std::uint64_t c = 0; c < n; ++c) {
+                         const double v = value(source, type, e, i);
+                         if (v == -1.0 || v == restart_unsigned) {
+                           emit();
+                         } else {
+                           strip.push_back(checked_index(v, where));
+                         }
+                       }
+                       emit();
+                     });
   }
 
   std::string_view text_;
