@@ -19,7 +19,7 @@ add_executable(bluenoise-direct direct_main.cpp)
 target_link_libraries(bluenoise-direct PRIVATE bluenoise::core TBB::tbb nlohmann_json::nlohmann_json
                       bluenoise_flags)
 
-# bluenoise-remesh sample INPUT -n N [-o OUT] | measure INPUT REMESH: the triangulation (issue 3)
+# bluenoise-remesh sample INPUT -n N [-o OUT] | measure INPUT REMESH: the triangulation
 # timed against the sampling, and the remesh measures of any remesh (CGAL's); see
 # run_triangulation.sh.
 add_executable(bluenoise-remesh remesh_main.cpp)

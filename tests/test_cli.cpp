@@ -67,8 +67,9 @@ TEST_F(Cli, ReportJsonCarriesParametersCountsAndTimings) {
       400);
 }
 
-// SPEC 2.7 through the command line: the remesh is written next to the samples, vertex i is
-// sample i, it is closed with the input's genus, and the report describes it.
+// The remesh (paper step 4, README "--mesh-out") through the command line: the remesh is written
+// next to the samples, vertex i is sample i, it is closed with the input's genus, and the report
+// describes it.
 TEST_F(Cli, MeshOutWritesTheTriangulationOfTheSamplesAndTheReportDescribesIt) {
   const auto remesh = dir_ / "remesh.ply";
   const auto report = dir_ / "report.json";

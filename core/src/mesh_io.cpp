@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Own readers for OFF, OBJ, PLY and STL, and the PLY/OBJ/OFF writers (SPEC 2.1, 3).
+// Own readers for OFF, OBJ, PLY and STL, and the PLY/OBJ/OFF writers.
 // Every reader works on the whole file held in memory, parses numbers with std::from_chars and
 // never reserves memory from an unchecked header count.
 #include "bluenoise/mesh_io.h"

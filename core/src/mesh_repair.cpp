@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Validation and repair of input meshes (SPEC 2.1): weld, drop degenerate/duplicate triangles,
+// Validation and repair of input meshes: weld, drop degenerate/duplicate triangles,
 // make edges and vertices manifold, orient components, drop unreferenced vertices.
 // Every step runs in a fixed order over indices, so the output is deterministic.
 #include "bluenoise/mesh_repair.h"

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Mesh and sample readers/writers. Own parsers for OFF, OBJ, PLY (ASCII and binary) and STL
-// (ASCII and binary): no shared reader objects, so calls are thread-safe (SPEC 2.1).
+// (ASCII and binary): no shared reader objects, so calls are thread-safe.
 #pragma once
 
 #include <cstddef>
@@ -35,7 +35,7 @@ struct LoadedMesh {
 enum class PlyEncoding { BinaryLittleEndian, Ascii };
 
 /// Writes samples as PLY: one `vertex` element with float x,y,z,nx,ny,nz, uchar class,
-/// float radius (SPEC 3). Throws Error(CannotCreateOutput) / Error(Io).
+/// float radius (README "Command line"). Throws Error(CannotCreateOutput) / Error(Io).
 void write_samples_ply(const std::filesystem::path& path, const SampleSet& samples,
                        PlyEncoding encoding = PlyEncoding::BinaryLittleEndian);
 /// The same bytes as write_samples_ply, into a string (used for hashing and tests).

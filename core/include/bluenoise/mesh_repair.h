@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Validation and repair of input meshes (SPEC 2.1). Every repair is counted.
+// Validation and repair of input meshes. Every repair is counted.
 #pragma once
 
 #include <cstddef>

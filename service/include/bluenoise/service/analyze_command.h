@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // `bluenoise analyze INPUT SAMPLES.ply [--mesh REMESH] [--plots DIR] [--json OUT]`: blue-noise
-// statistics, the surface DDA spectrum and SVG plots of a sample set (issue 4).
+// statistics, the surface DDA spectrum and SVG plots of a sample set.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -14,8 +14,8 @@ struct AnalyzeArgs;
 /// Registers the `analyze` subcommand on `app`; `args` receives its arguments.
 CLI::App* add_analyze_command(CLI::App& app, std::shared_ptr<AnalyzeArgs>& args);
 
-/// Runs `analyze`; returns the exit code (SPEC 4). Throws bluenoise::Error like the other
-/// commands (the caller maps it to an exit code).
+/// Runs `analyze`; returns the exit code (sysexits, errors.h). Throws bluenoise::Error like the
+/// other commands (the caller maps it to an exit code).
 int run_analyze(const AnalyzeArgs& args);
 
 }  // namespace bluenoise
