@@ -25,6 +25,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The huge-count inputs must be refused from the header, before any work proportional to the
+// counts: zero-filling the 24-96 GB they declare takes minutes, reading a small file
+// milliseconds. The limit sits far between the two and scales with sanitizers (kSlowdown), so a
+// loaded machine does not fail it while a count-sized allocation still would.
+constexpr std::chrono::duration<double> kNoBulkWorkLimit{10.0 * testing::kSlowdown};
+
 LoadedMesh read_text(const std::string& text, const std::string& name) {
   return read_mesh_from_memory(text, name);
 }
@@ -317,7 +323,84 @@ TEST(MeshIoPly, RejectsMalformedHeadersAndAsciiBodies) {
       "ply\nformat ascii 1.0\nelement face 3000000000\n"
       "property list uchar int vertex_indices\nend_header\n3 0 1 2\n",
       "hugefaces.ply");
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(1));
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, kNoBulkWorkLimit);
+}
+
+/// A 3 x 1 grid in the plane z = 0: bottom row x = 0..3 (vertices 0-3), top row (4-7).
+std::string grid_vertices_ascii() {
+  std::string v;
+  for (int row = 0; row < 2; ++row)
+    for (int x = 0; x < 4; ++x)
+      v.append(std::to_string(x)).append(1, ' ').append(std::to_string(row)).append(" 0\n");
+  return v;
+}
+
+// The grid's three squares as strips: two strips in one item split by -1, one in a second item,
+// and a third item whose only triangle repeats a vertex (a stripifier's swap: no area).
+const std::vector<std::vector<int>> kGridStrips = {
+    {4, 0, 5, 1, -1, 5, 1, 6, 2}, {6, 2, 7, 3}, {3, 3, 7}};
+// What they mean, by hand: every second triangle reversed, so all face +z.
+const std::vector<Triangle> kGridTriangles = {{4, 0, 5}, {5, 0, 1}, {5, 1, 6},
+                                              {6, 1, 2}, {6, 2, 7}, {7, 2, 3}};
+
+void expect_grid_triangles(const LoadedMesh& m) {
+  ASSERT_EQ(m.mesh.positions.size(), 8u);
+  EXPECT_EQ(m.mesh.triangles, kGridTriangles);
+  double area = 0.0;
+  for (std::size_t t = 0; t < m.mesh.triangles.size(); ++t) {
+    const Triangle& tri = m.mesh.triangles[t];
+    const Vec3 n = (m.mesh.positions[tri[1]] - m.mesh.positions[tri[0]])
+                       .cross(m.mesh.positions[tri[2]] - m.mesh.positions[tri[0]]);
+    EXPECT_GT(n.z(), 0.0) << "triangle " << t << " faces -z";
+    area += 0.5 * n.norm();
+  }
+  EXPECT_DOUBLE_EQ(area, 3.0);
+}
+
+TEST(MeshIoPly, AsciiTristripsWithRestartsAndAlternatingOrientation) {
+  std::string body;
+  for (const auto& strip : kGridStrips) {
+    body += std::to_string(strip.size());
+    for (int v : strip) body.append(1, ' ').append(std::to_string(v));
+    body += "\n";
+  }
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+      "property float z\nelement tristrips 3\nproperty list int int vertex_indices\n"
+      "end_header\n" +
+      grid_vertices_ascii() + body;
+  expect_grid_triangles(read_text(ply, "strips.ply"));
+  // An index past the vertices is refused, naming the strip.
+  std::string bad = ply;
+  bad.replace(bad.rfind("3 3 7"), 5, "3 3 9");
+  const std::string msg = expect_invalid(bad, "badstrip.ply");
+  EXPECT_NE(msg.find("tristrip 2"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("out of range"), std::string::npos) << msg;
+}
+
+TEST(MeshIoPly, BinaryTristripsSignedAndUnsignedRestart) {
+  for (const bool unsigned_indices : {false, true}) {
+    SCOPED_TRACE(unsigned_indices ? "uint indices (-1 stored as 4294967295)" : "int indices");
+    std::string ply = std::string("ply\nformat binary_little_endian 1.0\nelement vertex 8\n") +
+                      "property float x\nproperty float y\nproperty float z\n" +
+                      "element tristrips 3\nproperty list uchar " +
+                      (unsigned_indices ? "uint" : "int") + " vertex_indices\nend_header\n";
+    for (int row = 0; row < 2; ++row)
+      for (int x = 0; x < 4; ++x)
+        for (const float c : {static_cast<float>(x), static_cast<float>(row), 0.0f})
+          put<float>(ply, c);
+    for (const auto& strip : kGridStrips) {
+      put<std::uint8_t>(ply, static_cast<std::uint8_t>(strip.size()));
+      for (int v : strip) {
+        if (unsigned_indices) {
+          put<std::uint32_t>(ply, static_cast<std::uint32_t>(v));
+        } else {
+          put<std::int32_t>(ply, v);
+        }
+      }
+    }
+    expect_grid_triangles(read_text(ply, "strips.ply"));
+  }
 }
 
 // --- STL ---------------------------------------------------------------------------------------
@@ -403,7 +486,7 @@ TEST(MeshIoErrors, AbsurdHeaderCountsFailFastWithoutAllocating) {
   const std::string msg = expect_invalid("OFF 1000000000 1000000000 0\n", "huge.off");
   EXPECT_NE(msg.find("1000000000"), std::string::npos) << msg;
   expect_invalid("OFF\n1000000000 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "huge2.off");
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(1));
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, kNoBulkWorkLimit);
 }
 
 TEST(MeshIoErrors, GarbageBytesAreRejectedWhateverTheExtension) {
@@ -497,19 +580,32 @@ TEST(MeshIoShared, DocumentedCountsAndFormats) {
 
 TEST(MeshIoShared, EveryFileReadsOrFailsWithInvalidInput) {
   BLUENOISE_REQUIRE_SHARED_MESHES();
+  std::size_t files = 0, read_ok = 0, with_faces = 0;
+  std::vector<std::string> refused;
   for (const auto& entry : fs::directory_iterator(testing::shared_mesh_dir())) {
     const std::string ext = entry.path().extension().string();
     if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl") continue;
     SCOPED_TRACE(entry.path().filename().string());
+    ++files;
     try {
       const LoadedMesh m = read_mesh(entry.path());
       for (const Triangle& t : m.mesh.triangles)
         for (Index v : t) ASSERT_LT(v, m.mesh.positions.size());
       for (const Vec3& p : m.mesh.positions) ASSERT_TRUE(p.allFinite());
+      ++read_ok;
+      if (!m.mesh.triangles.empty()) ++with_faces;
     } catch (const Error& e) {
       EXPECT_EQ(e.code(), ErrorCode::InvalidInput) << e.what();
+      refused.push_back(entry.path().filename().string());
     }
   }
+  // Floors, so that a walk over an empty folder or a reader refusing everything cannot pass:
+  // ../shared/meshes/SOURCES.md lists 23 mesh files, of which only bad_invalid.off cannot be
+  // parsed and only bad_points_only.ply has no faces.
+  EXPECT_GE(files, 23u);
+  EXPECT_EQ(refused, std::vector<std::string>{"bad_invalid.off"});
+  EXPECT_EQ(read_ok, files - 1);
+  EXPECT_EQ(with_faces, files - 2);
 }
 
 // --- Writers
