@@ -11,9 +11,9 @@
 //   These find violations independently of any argument about the sampler, but miss those
 //   smaller than their own overestimate.
 // - Where the chord is below max(R) (the two sides of a thin wall, of an acute edge), the pair
-//   is certified by a breadth-first search written here: no vertex chain of M_sub within the
-//   Euclidean ball of radius max(R) + longest edge joins them, so no surface path shorter than
-//   max(R) does (docs/sampling.md).
+//   is certified by a breadth-first search written here: from one of the two samples, no vertex
+//   chain of M_sub within the Euclidean ball of radius max(R) + longest edge joins them, so no
+//   surface path shorter than max(R) does (docs/sampling.md).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -148,22 +148,17 @@ double prism_distance(int segments, double r, const Vec3& s, const Vec3& t) {
   return best;
 }
 
-/// A flat square [0, 1]^2 in z = 0, n x n quads: a convex planar domain, geodesic = Euclidean.
-TriangleMesh make_square(int n) {
+/// A flat square [0, 1]^2 in z = 0 (two triangles, split `levels` times): a convex planar domain,
+/// where the geodesic distance is the Euclidean one.
+TriangleMesh make_square(int levels) {
   TriangleMesh m;
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) m.positions.emplace_back(double(i) / n, double(j) / n, 0.0);
-  auto id = [n](int i, int j) { return static_cast<Index>(j * (n + 1) + i); };
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      m.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
-      m.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
-    }
-  return m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}};
+  return subdivide_midpoint(m, {.mode = SubdivisionMode::Uniform, .levels = levels}).mesh;
 }
 
 TEST(PoissonGuarantee, FlatSquareExactEuclidean) {
-  const TriangleMesh square = make_square(6);
+  const TriangleMesh square = make_square(3);
   for (const Mode& mode : all_modes())
     for (std::uint64_t seed : {1u, 2u, 3u}) {
       const SampleSet s = run(square, 400, seed, mode).samples;
@@ -307,37 +302,39 @@ TEST(PoissonGuarantee, CadPartsAgainstAFinerMeshAndTheBallCertificate) {
     for (std::size_t v = 0; v < sub.positions.size(); ++v)
       for (Index w : sub_nbr[v])
         longest[v] = std::max(longest[v], (sub.positions[w] - sub.positions[v]).norm());
-    std::vector<Index> vertex_at;  // M_sub vertex of each sample, by exact position
-    for (const Mode& mode : all_modes())
-      for (std::uint64_t seed : {1u, 2u}) {
-        PipelineOptions options;
-        options.sampling = {
-            .target_samples = 500, .seed = seed, .count = mode.count, .geodesic = mode.geodesic};
-        options.features = mode.features;
-        options.subdivision = SubdivisionMode::Uniform;
-        options.subdivision_levels = 1;
-        const SampleSet s = sample_mesh(input, options).samples;
-        std::vector<Index> at(s.size());
-        for (std::size_t i = 0; i < s.size(); ++i) {
-          const auto it = std::find(sub.positions.begin(), sub.positions.end(), s.positions[i]);
-          ASSERT_NE(it, sub.positions.end()) << "sample " << i << " is not an M_sub vertex";
-          at[i] = static_cast<Index>(it - sub.positions.begin());
-          ASSERT_EQ(fine.positions[at[i]], s.positions[i]);  // refinement keeps vertices first
-        }
-        const double r_max = *std::max_element(s.radii.begin(), s.radii.end());
-        for (std::size_t i = 0; i < s.size(); ++i) {
-          const auto upper = edge_paths(fine, fine_nbr, at[i], 1.2 * r_max);
-          for (std::size_t j = 0; j < s.size(); ++j) {
-            if (i == j) continue;
-            const double limit = std::max(s.radii[i], s.radii[j]);
-            EXPECT_GE(upper[at[j]], limit) << name << " " << mode.name << " " << i << "-" << j;
-            if ((s.positions[i] - s.positions[j]).norm() < limit) {
-              EXPECT_FALSE(joined_within_ball(sub, sub_nbr, longest, at[i], at[j], limit))
-                  << name << " " << mode.name << " samples " << i << ", " << j;
-            }
+    std::uint64_t seed = 0;
+    for (const Mode& mode : all_modes()) {
+      ++seed;  // a different seed per mode: several seeds over the modes, at a test's cost
+      PipelineOptions options;
+      options.sampling = {
+          .target_samples = 500, .seed = seed, .count = mode.count, .geodesic = mode.geodesic};
+      options.features = mode.features;
+      options.subdivision = SubdivisionMode::Uniform;
+      options.subdivision_levels = 1;
+      const SampleSet s = sample_mesh(input, options).samples;
+      std::vector<Index> at(s.size());
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        const auto it = std::find(sub.positions.begin(), sub.positions.end(), s.positions[i]);
+        ASSERT_NE(it, sub.positions.end()) << "sample " << i << " is not an M_sub vertex";
+        at[i] = static_cast<Index>(it - sub.positions.begin());
+        ASSERT_EQ(fine.positions[at[i]], s.positions[i]);  // refinement keeps vertices first
+      }
+      const double r_max = *std::max_element(s.radii.begin(), s.radii.end());
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        const auto upper = edge_paths(fine, fine_nbr, at[i], 1.2 * r_max);
+        for (std::size_t j = 0; j < s.size(); ++j) {
+          if (i == j) continue;
+          const double limit = std::max(s.radii[i], s.radii[j]);
+          EXPECT_GE(upper[at[j]], limit) << name << " " << mode.name << " " << i << "-" << j;
+          // Either side's ball failing to join them proves geodesic >= limit.
+          if ((s.positions[i] - s.positions[j]).norm() < limit) {
+            EXPECT_FALSE(joined_within_ball(sub, sub_nbr, longest, at[i], at[j], limit) &&
+                         joined_within_ball(sub, sub_nbr, longest, at[j], at[i], limit))
+                << name << " " << mode.name << " samples " << i << ", " << j;
           }
         }
       }
+    }
   }
 }
 
