@@ -694,3 +694,174 @@ TEST_F(MemoryOnly, LockOutlivingTheFileSystemIsSafe) {
 
 }  // namespace
 }  // namespace bluenoise::service
+
+// ---- Jobs against a folder swapped for a symlink (input and output side) --------------------
+
+#include <sys/syscall.h>
+
+#include "bluenoise/service/job_runner.h"
+#include "bluenoise/service/sha256.h"
+
+namespace bluenoise::service {
+namespace {
+
+#ifndef RENAME_EXCHANGE
+#define RENAME_EXCHANGE (1 << 1)
+#endif
+
+constexpr const char* kCubeOff =
+    "OFF\n8 12 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n"
+    "3 0 2 1\n3 0 3 2\n3 4 5 6\n3 4 6 7\n3 0 1 5\n3 0 5 4\n3 1 2 6\n3 1 6 5\n"
+    "3 2 3 7\n3 2 7 6\n3 3 0 4\n3 3 4 7\n";
+constexpr const char* kTetraOff =  // the file outside: 4 triangles, told apart from the cube's 12
+    "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n";
+
+void write_file(const std::filesystem::path& path, const std::string& text) {
+  std::filesystem::create_directories(path.parent_path());
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  ASSERT_NE(f, nullptr) << path;
+  std::fwrite(text.data(), 1, text.size(), f);
+  std::fclose(f);
+}
+
+/// Swaps `dir` and `link` (a symlink to a folder outside) with renameat2(RENAME_EXCHANGE) in a
+/// loop until stopped; leaves `dir` the real folder.
+class FolderSwapper {
+ public:
+  FolderSwapper(std::filesystem::path dir, std::filesystem::path link)
+      : dir_(std::move(dir)), link_(std::move(link)), thread_([this] { loop(); }) {}
+  ~FolderSwapper() { stop(); }
+  FolderSwapper(const FolderSwapper&) = delete;
+  FolderSwapper& operator=(const FolderSwapper&) = delete;
+  void stop() {
+    if (!thread_.joinable()) return;
+    stop_ = true;
+    thread_.join();
+    if (std::filesystem::is_symlink(dir_)) exchange();
+  }
+  [[nodiscard]] long swaps() const { return swaps_; }
+
+ private:
+  bool exchange() {
+    return ::syscall(SYS_renameat2, AT_FDCWD, dir_.c_str(), AT_FDCWD, link_.c_str(),
+                     RENAME_EXCHANGE) == 0;
+  }
+  void loop() {
+    while (!stop_)
+      if (exchange()) ++swaps_;
+  }
+  std::filesystem::path dir_, link_;
+  std::atomic<bool> stop_{false};
+  std::atomic<long> swaps_{0};
+  std::thread thread_;
+};
+
+std::vector<std::string> temp_files_under(const std::filesystem::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.path().filename().string().find(".tmp-") != std::string::npos)
+      out.push_back(e.path().string());
+  return out;
+}
+
+TEST(PosixConfinement, SymlinkSwapRaceNeverEscapesEitherRoot) {
+  PosixEnv env;
+  const std::filesystem::path root(env.root());
+  const std::filesystem::path in = root / "in", out = root / "out", outside = root / "outside";
+  write_file(in / "racedir" / "cube.off", kCubeOff);
+  write_file(outside / "cube.off", kTetraOff);
+  std::filesystem::create_directories(out / "racedir");
+  std::filesystem::create_directory_symlink(outside, in / "swap");
+  std::filesystem::create_directory_symlink(outside, out / "swap");
+  write_file(root / "jobs" / "keep", "");
+
+  ServiceConfig config;
+  config.input_root = in.string();
+  config.output_root = out.string();
+  config.min_free_bytes = 0;
+  const WorkerInfo worker = this_worker("race");
+  PosixFileSystem fs;
+  const JobContext context{
+      .fs = fs, .config = config, .worker = worker, .cancel = {}, .spool_root = {}, .on_stage = {}};
+  constexpr int kJobs = 500;
+  const auto run_side = [&](bool output_side, const std::filesystem::path& swapped,
+                            const std::filesystem::path& link) {
+    int succeeded = 0, escapes = 0;
+    std::vector<nlohmann::json> results;
+    FolderSwapper swapper(swapped, link);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    for (int i = 0; i < kJobs && std::chrono::steady_clock::now() < deadline; ++i) {
+      const std::string id = std::string(output_side ? "o" : "i") + std::to_string(i);
+      const std::string job = R"({"schema_version": 1, "job_id": ")" + id +
+                              R"(", "input": {"mesh": ")" +
+                              (output_side ? "cube.off" : "racedir/cube.off") +
+                              R"("}, "sampling": {"target_samples": 20, "subdivision": 0},
+                                 "outputs": {"samples": "racedir/)" +
+                              id + R"(.ply"}})";
+      const std::filesystem::path job_path = root / "jobs" / (id + ".json");
+      write_file(job_path, job);
+      const JobRun run = run_job(context, job_path.string(), id + ".json", 1, {});
+      if (run.disposition != Disposition::Done) continue;
+      ++succeeded;
+      if (run.result["report"]["input"]["triangles"] != 12) ++escapes;  // read the tetrahedron
+      results.push_back(run.result);
+    }
+    swapper.stop();
+    EXPECT_GT(swapper.swaps(), 100) << "the swapper barely ran";
+    EXPECT_EQ(escapes, 0) << (output_side ? "output" : "input") << " side";
+    EXPECT_GT(succeeded, 0);
+    // Every committed output is where its result says, with its checksum.
+    for (const nlohmann::json& r : results) {
+      const std::string rel = r["outputs"][0]["path"];
+      std::string bytes;
+      EXPECT_NO_THROW(bytes = fs.read((out / rel).string(), 1 << 20)) << rel;
+      EXPECT_EQ(sha256_hex(bytes), r["outputs"][0]["sha256"]) << rel;
+    }
+  };
+  // Input side: in/racedir swapped with in/swap -> outside.
+  std::filesystem::create_directories(in / "racedir");
+  write_file(in / "cube.off", kCubeOff);
+  run_side(false, in / "racedir", in / "swap");
+  // Output side: out/racedir swapped with out/swap -> outside.
+  run_side(true, out / "racedir", out / "swap");
+  std::vector<std::string> outside_files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(outside))
+    if (e.path().filename() != "cube.off") outside_files.push_back(e.path().string());
+  EXPECT_EQ(outside_files, std::vector<std::string>{}) << "files written outside the roots";
+  EXPECT_EQ(temp_files_under(out), std::vector<std::string>{});
+  EXPECT_EQ(temp_files_under(outside), std::vector<std::string>{});
+}
+
+TEST(PosixConfinement, WriteBeneathRefusesALinkedFolderAndReadBeneathNamesIt) {
+  PosixEnv env;
+  const std::filesystem::path root(env.root());
+  std::filesystem::create_directories(root / "real");
+  std::filesystem::create_directories(root / "r");
+  std::filesystem::create_directory_symlink(root / "real", root / "r" / "link");
+  PosixFileSystem fs;
+  try {
+    fs.write_beneath((root / "r").string(), "link/x.ply", "data");
+    ADD_FAILURE() << "wrote through a link";
+  } catch (const BeneathError& e) {
+    EXPECT_EQ(e.problem(), BeneathProblem::Symlink);
+    EXPECT_EQ(e.component(), "link");
+  }
+  EXPECT_FALSE(std::filesystem::exists(root / "real" / "x.ply"));
+  fs.write_beneath((root / "r").string(), "new/deeper/x.ply", "data");
+  EXPECT_EQ(fs.read((root / "r" / "new" / "deeper" / "x.ply").string(), 10), "data");
+  FileIdentity id;
+  EXPECT_EQ(fs.read_beneath((root / "r").string(), "new/deeper/x.ply", 10, &id), "data");
+  EXPECT_EQ(fs.identity_beneath((root / "r").string(), "new/deeper/x.ply"), id);
+  EXPECT_EQ(fs.identity_beneath((root / "r").string(), "new/none.ply"), std::nullopt);
+}
+
+TEST(PosixConfinement, TempFileNameStaysUnderNameMaxFor255ByteNames) {
+  PosixEnv env;
+  PosixFileSystem fs;
+  const std::string name(255, 'n');
+  EXPECT_TRUE(fs.write_atomic(env.root() + "/" + name, "x", true));
+  EXPECT_EQ(fs.read(env.root() + "/" + name, 10), "x");
+}
+
+}  // namespace
+}  // namespace bluenoise::service

@@ -381,6 +381,7 @@ TEST(Failure, TableGivesCodeExitRetryAndDisposition) {
   };
   const Row rows[] = {
       {FailureKind::NotAJob, "not_a_job", 65, false, Disposition::Rejected},
+      {FailureKind::DuplicateJob, "duplicate_job", 65, false, Disposition::Rejected},
       {FailureKind::BadJob, "bad_job", 65, false, Disposition::Failed},
       {FailureKind::BadMesh, "bad_mesh", 65, false, Disposition::Failed},
       {FailureKind::InputMissing, "input_missing", 66, false, Disposition::Failed},

@@ -487,3 +487,218 @@ TEST_F(SchedulerTest, InstanceIdInUseIsRefused) {
 
 }  // namespace
 }  // namespace bluenoise::service
+
+// ---- Resubmission, output ownership, stranded commits, status files ------------------------
+
+namespace bluenoise::service {
+namespace {
+
+std::string job_with_output(const std::string& id, const std::string& samples, int seed = 3) {
+  return R"({"schema_version": 1, "job_id": ")" + id +
+         R"(", "input": {"mesh": "cube.off"}, "sampling": {"target_samples": 60, "seed": )" +
+         std::to_string(seed) + R"(}, "outputs": {"samples": ")" + samples + R"("}})";
+}
+
+// An id resubmitted while a live instance runs it must not be claimed and run by another: the
+// copy waits, and once the first run committed it is a duplicate. The committed checksum
+// matches the file throughout.
+TEST_F(SchedulerTest, ResubmittedWhileAnotherInstanceRunsItIsNotRunTwice) {
+  auto a = make_scheduler("a");
+  auto b = make_scheduler("b");
+  a->start();
+  b->start();
+  submit("dup.json", job_json("dup"));
+  a->rescan();
+  std::vector<Claim> claims = a->claim(1);
+  ASSERT_EQ(claims.size(), 1u);
+  submit("dup.json", job_json("dup", "cube.off", 60, R"(, "limits": {"timeout_s": 30})"));
+  b->rescan();
+  EXPECT_EQ(b->process_available(), 0u) << "b must not run a job a runs";
+  EXPECT_EQ(b->counters().succeeded, 0u);
+  EXPECT_EQ(b->counters().recovered, 0u);
+  EXPECT_EQ(states_of("dup.json"), (std::vector<std::string>{"deferred", "claimed"}));
+  EXPECT_NE(log_lines.str().find("job_in_flight"), std::string::npos);
+  a->complete(claims[0], a->run(claims[0], {}));
+  const std::string committed = fs.contents("spool/results/dup.json");
+  clock.advance(config.backoff_initial_s + 1.0);
+  b->maintain("running");
+  b->process_available();
+  EXPECT_EQ(fs.contents("spool/results/dup.json"), committed);
+  EXPECT_EQ(states_of("dup.json"), std::vector<std::string>{"done"});
+  EXPECT_EQ(result("dup.json")["outputs"][0]["sha256"],
+            sha256_hex(fs.contents("out/dup/samples.ply")));
+  EXPECT_EQ(b->counters().duplicates, 1u);
+}
+
+TEST_F(SchedulerTest, ResubmittingACommittedIdKeepsTheOriginalAndRejectsTheCopy) {
+  auto s = make_scheduler("one");
+  s->start();
+  submit("a.json", job_json("a"));
+  s->rescan();
+  ASSERT_EQ(s->process_available(), 1u);
+  const std::string original_job = fs.contents("spool/done/a.json");
+  const std::string original_result = fs.contents("spool/results/a.json");
+  const std::string copy = job_json("a", "cube.off", 61);
+  submit("a.json", copy);
+  s->rescan();
+  s->process_available();
+  EXPECT_EQ(fs.contents("spool/done/a.json"), original_job);
+  EXPECT_EQ(fs.contents("spool/results/a.json"), original_result);
+  const std::string dup = duplicate_name("a.json", copy);
+  EXPECT_EQ(fs.contents("spool/rejected/" + dup), copy);
+  const nlohmann::json r = result(dup);
+  EXPECT_EQ(r["status"], "rejected");
+  EXPECT_EQ(r["error"]["code"], "duplicate_job");
+  EXPECT_EQ(names("spool/inbox"), std::vector<std::string>{});
+}
+
+TEST_F(SchedulerTest, TwoJobsWithTheSameOutputPathTheSecondIsRefusedBeforeComputing) {
+  auto s = make_scheduler("one");
+  s->start();
+  submit("x.json", job_with_output("x", "shared/s.ply", 3));
+  s->rescan();
+  ASSERT_EQ(s->process_available(), 1u);
+  const std::string x_bytes = fs.contents("out/shared/s.ply");
+  submit("y.json", job_with_output("y", "shared/s.ply", 4));
+  s->rescan();
+  ASSERT_EQ(s->process_available(), 1u);
+  const nlohmann::json ry = result("y.json");
+  EXPECT_EQ(ry["status"], "failed");
+  EXPECT_EQ(ry["error"]["code"], "bad_job");
+  EXPECT_NE(ry["error"]["message"].get<std::string>().find("x.json"), std::string::npos);
+  EXPECT_EQ(ry["report"], nullptr) << "refused before computing";
+  EXPECT_EQ(fs.contents("out/shared/s.ply"), x_bytes);
+  EXPECT_EQ(result("x.json")["outputs"][0]["sha256"], sha256_hex(x_bytes));
+  // A failed owner does not keep the path: z may use a path a failed job asked for.
+  submit("f.json", R"({"schema_version": 1, "job_id": "f", "input": {"mesh": "missing.off"},
+      "sampling": {"target_samples": 60}, "outputs": {"samples": "free/s.ply"}})");
+  s->rescan();
+  submit("z.json", job_with_output("z", "free/s.ply"));
+  s->rescan();
+  s->process_available();
+  EXPECT_EQ(result("f.json")["status"], "failed");
+  EXPECT_EQ(result("z.json")["status"], "succeeded");
+}
+
+TEST_F(SchedulerTest, AnOutputThatIsTheJobsInputIsRefused) {
+  config.output_root = "in";  // both roots the same folder
+  auto s = make_scheduler("one");
+  s->start();
+  fs.write_atomic("in/cube.ply", fs.contents("in/cube.off"), false);  // OFF text, .ply name
+  const std::string mesh = fs.contents("in/cube.ply");
+  submit("self.json", R"({"schema_version": 1, "job_id": "self", "input": {"mesh": "cube.ply"},
+      "sampling": {"target_samples": 60}, "outputs": {"samples": "cube.ply"}})");
+  s->rescan();
+  ASSERT_EQ(s->process_available(), 1u);
+  const nlohmann::json r = result("self.json");
+  EXPECT_EQ(r["error"]["code"], "bad_job");
+  EXPECT_NE(r["error"]["message"].get<std::string>().find("input"), std::string::npos) << r.dump();
+  EXPECT_EQ(fs.contents("in/cube.ply"), mesh);
+}
+
+TEST_F(SchedulerTest, CommitWithResultsFolderDeletedRecreatesItAndCommits) {
+  auto s = make_scheduler("one");
+  s->start();
+  submit("r.json", job_json("r"));
+  s->rescan();
+  std::vector<Claim> claims = s->claim(1);
+  ASSERT_EQ(claims.size(), 1u);
+  const JobRun run = s->run(claims[0], {});
+  fs.remove_tree("spool/results");
+  s->complete(claims[0], run);
+  EXPECT_EQ(states_of("r.json"), std::vector<std::string>{"done"});
+  EXPECT_EQ(result("r.json")["status"], "succeeded");
+  EXPECT_EQ(s->counters().succeeded, 1u);
+  EXPECT_NE(log_lines.str().find("spool_folder_recreated"), std::string::npos);
+}
+
+TEST_F(SchedulerTest, CommitThatKeepsFailingIsDeferredCountedAndRetried) {
+  auto s = make_scheduler("one");
+  s->start();
+  submit("k.json", job_json("k"));
+  s->rescan();
+  std::vector<Claim> claims = s->claim(1);
+  ASSERT_EQ(claims.size(), 1u);
+  const JobRun run = s->run(claims[0], {});
+  fs.fail_writes_with(ErrorCode::Io, "spool/results");
+  s->complete(claims[0], run);
+  EXPECT_EQ(states_of("k.json"), std::vector<std::string>{"deferred"});
+  EXPECT_EQ(s->counters().deferred, 1u);
+  EXPECT_NE(log_lines.str().find("\"job_deferred\""), std::string::npos);
+  fs.fail_writes_with(ErrorCode::Io, "");
+  clock.advance(config.backoff_initial_s + 1.0);
+  s->maintain("running");
+  EXPECT_EQ(s->process_available(), 1u);
+  EXPECT_EQ(states_of("k.json"), std::vector<std::string>{"done"});
+  s->write_status("running");
+  const nlohmann::json st = nlohmann::json::parse(fs.contents("spool/instances/one.status.json"));
+  EXPECT_EQ(st["processed"]["deferred"], 1);
+  EXPECT_EQ(st["processed"]["succeeded"], 1);
+}
+
+TEST_F(SchedulerTest, DeletedInboxIsRecreatedAtTheNextHeartbeat) {
+  auto s = make_scheduler("one");
+  s->start();
+  s->maintain("running");
+  fs.remove_tree("spool/inbox");
+  clock.advance(config.heartbeat_interval_s + 0.5);
+  s->maintain("running");
+  EXPECT_EQ(fs.kind("spool/inbox"), EntryKind::Directory);
+  EXPECT_TRUE(s->take_inbox_recreated());
+  EXPECT_FALSE(s->take_inbox_recreated());
+  submit("after.json", job_json("after"));
+  s->rescan();
+  s->rescan();
+  EXPECT_EQ(s->process_available(), 1u);
+}
+
+TEST_F(SchedulerTest, EachInstanceWritesItsOwnStatusFile) {
+  auto a = make_scheduler("a");
+  auto b = make_scheduler("b");
+  a->start();
+  b->start();
+  a->write_status("running");
+  clock.advance(1.0);
+  b->write_status("draining");
+  const nlohmann::json sa = nlohmann::json::parse(fs.contents("spool/instances/a.status.json"));
+  const nlohmann::json sb = nlohmann::json::parse(fs.contents("spool/instances/b.status.json"));
+  EXPECT_EQ(sa["instance"], "a");
+  EXPECT_EQ(sa["state"], "running");
+  EXPECT_EQ(sb["instance"], "b");
+  EXPECT_EQ(sb["state"], "draining");
+  EXPECT_EQ(sa["conditions"]["spool_ok"], true);
+}
+
+TEST_F(SchedulerTest, TimedOutResultHasRealTimings) {
+  auto s = make_scheduler("one");
+  s->start();
+  submit("t.json", job_json("t"));
+  s->rescan();
+  std::vector<Claim> claims = s->claim(1);
+  ASSERT_EQ(claims.size(), 1u);
+  clock.advance(1e-3 * 2500.0);
+  const JobRun run = s->timed_out(claims[0], 1e-9);
+  EXPECT_NEAR(run.result["timings_ms"]["total"].get<double>(), 2500.0, 1.0);
+  EXPECT_NEAR(run.result["timings_ms"]["run"].get<double>(), 2500.0, 1.0);
+  EXPECT_LT(run.result["timestamps"]["started"].get<std::string>(),
+            run.result["timestamps"]["finished"].get<std::string>());
+  EXPECT_NE(run.failure->message.find("1e-09"), std::string::npos) << run.failure->message;
+}
+
+TEST_F(SchedulerTest, AFailedJobLeavesNoOutputsAndListsNone) {
+  auto s = make_scheduler("one");
+  s->start();
+  submit("m.json", R"({"schema_version": 1, "job_id": "m", "input": {"mesh": "cube.off"},
+      "sampling": {"target_samples": 400, "seed": 1},
+      "outputs": {"samples": "m/samples.ply", "mesh": "m/remesh.ply"}})");
+  s->rescan();
+  fs.fail_writes_with(ErrorCode::InvalidInput, "out/m/remesh");
+  ASSERT_EQ(s->process_available(), 1u);
+  const nlohmann::json r = result("m.json");
+  EXPECT_NE(r["status"], "succeeded");
+  EXPECT_EQ(r["outputs"].size(), 0u) << r.dump();
+  EXPECT_EQ(fs.kind("out/m/samples.ply"), EntryKind::Missing);
+}
+
+}  // namespace
+}  // namespace bluenoise::service

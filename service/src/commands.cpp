@@ -20,6 +20,7 @@
 #include "bluenoise/pipeline.h"
 #include "bluenoise/service/analyze_command.h"
 #include "bluenoise/service/config.h"
+#include "bluenoise/service/job_runner.h"
 #include "bluenoise/service/report_json.h"
 #include "bluenoise/service/run_one.h"
 #include "bluenoise/service/server.h"
@@ -43,6 +44,7 @@ struct SampleArgs {
   double alpha = 0.0;  // 0: the calibrated default for the mode
   int threads = 0;
   bool ascii = false;
+  std::uint64_t max_memory = 0;  ///< --max-memory: 0 = default_max_memory_bytes()
 };
 
 /// "auto" or a non-negative integer K.
@@ -94,7 +96,15 @@ int run_sample(const SampleArgs& args) {
     threads.emplace(tbb::global_control::max_allowed_parallelism,
                     static_cast<std::size_t>(args.threads));
 
-  PipelineResult result = sample_file(args.input, options);
+  // The memory estimate before any work, as in the service (job_runner.h).
+  const auto load_start = std::chrono::steady_clock::now();
+  const LoadedMesh loaded = read_mesh(args.input);
+  service::check_memory_limit(loaded.mesh, options, args.max_memory, args.input);
+  PipelineResult result = sample_loaded(
+      loaded, args.input,
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - load_start)
+          .count(),
+      options);
   SamplingReport& report = result.report;
   const auto& t = report.timings;
   spdlog::info(
@@ -176,6 +186,9 @@ int run_command_line(int argc, char** argv) {
       ->required()
       ->check(CLI::Range(std::size_t{1}, std::size_t{100'000'000}));
   sample_cmd->add_option("-o,--output", sample.output, "Output samples PLY")->required();
+  sample_cmd->add_option("--max-memory", sample.max_memory,
+                         "Refuse (exit 64) when the estimated peak memory is above this many "
+                         "bytes (default 0: half of the machine's memory)");
   sample_cmd->add_option("--seed", sample.seed, "Random seed (same seed: same bytes)");
   sample_cmd->add_flag("--exact", sample.exact, "Exactly N samples");
   sample_cmd->add_flag("--uniform", sample.uniform, "No classification: constant radius");
@@ -236,6 +249,9 @@ int run_command_line(int argc, char** argv) {
   CLI::App* health_cmd =
       app.add_subcommand("healthcheck", "Exit 0 if the service on this spool is healthy");
   health_cmd->add_option("--spool", health_spool, "Spool directory")->required();
+  std::string health_instance;
+  health_cmd->add_option("--instance", health_instance,
+                         "Check this instance only (default: every instance not stopped)");
 
   try {
     app.parse(argc, argv);
@@ -257,7 +273,7 @@ int run_command_line(int argc, char** argv) {
       run_one_options.config = run_one_flags.resolve();
       return service::run_one(run_one_options);
     }
-    if (*health_cmd) return service::healthcheck(health_spool);
+    if (*health_cmd) return service::healthcheck(health_spool, health_instance);
     if (*analyze_cmd) return run_analyze(*analyze);
   } catch (const Error& e) {
     spdlog::error("{}", e.what());

@@ -65,10 +65,25 @@ void apply_config_json(std::string_view text, std::string_view source, ServiceCo
   const std::string name(source);
   const nlohmann::json doc = parse_strict_json(text, name, kConfigJsonLimits);
   const ObjectReader reader(doc, name, "");
-  reader.allow_only({"$schema", "input_root", "output_root", "max_concurrent_jobs", "threads",
-                     "rescan_interval_s", "drain_timeout_s", "max_attempts", "min_free_bytes",
-                     "log_format", "log_level", "heartbeat_interval_s", "stale_check_interval_s",
-                     "backoff_initial_s", "backoff_max_s", "max_input_bytes", "job", "metrics_file",
+  reader.allow_only({"$schema",
+                     "input_root",
+                     "output_root",
+                     "max_concurrent_jobs",
+                     "threads",
+                     "rescan_interval_s",
+                     "drain_timeout_s",
+                     "max_attempts",
+                     "min_free_bytes",
+                     "log_format",
+                     "log_level",
+                     "heartbeat_interval_s",
+                     "stale_check_interval_s",
+                     "backoff_initial_s",
+                     "backoff_max_s",
+                     "max_input_bytes",
+                     "max_memory_bytes",
+                     "job",
+                     "metrics_file",
                      "instance_id"});
   // Work on a copy: a file with one bad key changes nothing.
   ServiceConfig c = config;
@@ -96,6 +111,7 @@ void apply_config_json(std::string_view text, std::string_view source, ServiceCo
     if (*v == 0) reader.fail("max_input_bytes", "must be at least 1, not 0");
     c.max_input_bytes = *v;
   }
+  if (auto v = reader.optional_uint64("max_memory_bytes")) c.max_memory_bytes = *v;
   if (const std::optional<ObjectReader> job = reader.optional_object("job"))
     apply_job_limits(*job, c.job);
   set_if(reader.optional_string("metrics_file"), c.metrics_file);

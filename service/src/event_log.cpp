@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 
 #include "bluenoise/errors.h"
@@ -18,8 +19,31 @@ std::shared_ptr<spdlog::logger> stderr_logger() {
                                           std::make_shared<spdlog::sinks::stderr_sink_mt>());
 }
 
+/// A field for the text format: control characters (newlines above all, which would forge log
+/// lines) and backslashes are escaped as \n, \t, \\ or \xNN.
 std::string text_value(const nlohmann::json& value) {
-  return value.is_string() ? value.get<std::string>() : value.dump();
+  const std::string raw = value.is_string() ? value.get<std::string>() : value.dump();
+  std::string out;
+  out.reserve(raw.size());
+  for (const char c : raw) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\\') {
+      out += "\\\\";
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (u < 0x20 || u == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", u);
+      out += hex;
+    } else {
+      out += c;
+    }
+  }
+  return out;
 }
 
 }  // namespace

@@ -15,8 +15,9 @@ struct FailureInfo {
 };
 
 // The one table (documented in config/README.md; result codes in config/result.schema.json).
-constexpr std::array<FailureInfo, 11> kFailures = {{
+constexpr std::array<FailureInfo, 12> kFailures = {{
     {FailureKind::NotAJob, "not_a_job", 65, false, Disposition::Rejected},
+    {FailureKind::DuplicateJob, "duplicate_job", 65, false, Disposition::Rejected},
     {FailureKind::BadJob, "bad_job", 65, false, Disposition::Failed},
     {FailureKind::BadMesh, "bad_mesh", 65, false, Disposition::Failed},
     {FailureKind::InputMissing, "input_missing", 66, false, Disposition::Failed},

@@ -20,6 +20,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <system_error>
 #include <utility>
@@ -74,6 +75,11 @@ class Fd {
   explicit Fd(int fd = -1) : fd_(fd) {}
   Fd(const Fd&) = delete;
   Fd& operator=(const Fd&) = delete;
+  Fd(Fd&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
+  Fd& operator=(Fd&& other) noexcept {
+    reset(other.release());
+    return *this;
+  }
   ~Fd() {
     if (fd_ >= 0) ::close(fd_);
   }
@@ -117,15 +123,21 @@ void fsync_dirs(const std::string& a, const std::string& b) {
 }
 
 /// renameat2(RENAME_NOREPLACE). Returns 0 or errno; EINVAL/ENOSYS mean "not supported here".
-int rename_noreplace(const char* from, const char* to) {
+int rename_noreplace_at(int from_dir, const char* from, int to_dir, const char* to) {
 #ifdef SYS_renameat2
-  if (::syscall(SYS_renameat2, AT_FDCWD, from, AT_FDCWD, to, RENAME_NOREPLACE) == 0) return 0;
+  if (::syscall(SYS_renameat2, from_dir, from, to_dir, to, RENAME_NOREPLACE) == 0) return 0;
   return errno;
 #else
+  (void)from_dir;
   (void)from;
+  (void)to_dir;
   (void)to;
   return ENOSYS;
 #endif
+}
+
+int rename_noreplace(const char* from, const char* to) {
+  return rename_noreplace_at(AT_FDCWD, from, AT_FDCWD, to);
 }
 
 bool unsupported(int err) { return err == EINVAL || err == ENOSYS; }
@@ -140,20 +152,20 @@ EntryKind kind_of(mode_t mode) {
 /// Unique temp-file names within this process; the pid separates processes.
 std::atomic<std::uint64_t> temp_counter{0};
 
-/// Removes a temp file on scope exit unless disarmed.
+/// Removes a temp file (relative to a directory descriptor) on scope exit unless disarmed.
 class TempFileGuard {
  public:
-  explicit TempFileGuard(std::string path) : path_(std::move(path)) {}
+  TempFileGuard(int dir_fd, std::string name) : dir_fd_(dir_fd), name_(std::move(name)) {}
   TempFileGuard(const TempFileGuard&) = delete;
   TempFileGuard& operator=(const TempFileGuard&) = delete;
   ~TempFileGuard() {
-    if (armed_) ::unlink(path_.c_str());
+    if (armed_) ::unlinkat(dir_fd_, name_.c_str(), 0);
   }
   void disarm() { armed_ = false; }
-  [[nodiscard]] const std::string& path() const { return path_; }
 
  private:
-  std::string path_;
+  int dir_fd_;
+  std::string name_;
   bool armed_ = true;
 };
 
@@ -221,6 +233,229 @@ class PosixFileLock final : public FileLock {
  private:
   int fd_;
 };
+
+/// write_atomic() inside the open directory `dir_fd` (shown as `dir`): the temp file is created,
+/// written, fsynced and renamed relative to the descriptor, so the directory cannot be swapped
+/// for another one (or a link) between those steps. `path` is the destination for messages.
+bool write_atomic_at(int dir_fd, const std::string& dir, const std::string& base,
+                     const std::string& path, std::string_view bytes, bool no_replace) {
+  // 1. Create a fresh temp file next to the destination.
+  Fd fd;
+  std::string temp;
+  for (int attempt = 0;; ++attempt) {
+    temp = temp_file_prefix(base) + std::to_string(::getpid()) + "-" +
+           std::to_string(temp_counter.fetch_add(1));
+    do {
+      fd.reset(::openat(dir_fd, temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC,
+                        0644));
+    } while (fd.get() < 0 && errno == EINTR);
+    if (fd.get() >= 0) break;
+    const int err = errno;
+    if (err == EEXIST && attempt < 16) continue;  // a stale temp of an earlier process
+    if (err == ENOENT || err == ENOTDIR) {
+      throw Error(ErrorCode::CannotCreateOutput, "cannot write " + quoted(path) + ": directory " +
+                                                     quoted(dir) + " does not exist (" +
+                                                     errno_text(err) + ")");
+    }
+    fail(err, "create temporary file " + quoted(join(dir, temp)) + " for", path);
+  }
+  TempFileGuard guard(dir_fd, temp);
+
+  // 2. Write everything, 3. fsync (never retried), 4. close (errors count).
+  std::size_t done = 0;
+  // Test builds write in two halves so that a crash point can stop in between.
+  const std::size_t half = kCrashPointsBuilt ? bytes.size() / 2 : 0;
+  while (done < bytes.size()) {
+    if (done >= half) crash_point_in_write(WritePhase::HalfWritten);
+    const std::size_t chunk = done < half ? half - done : bytes.size() - done;
+    const ssize_t n = ::write(fd.get(), bytes.data() + done, chunk);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail(errno, "write", path);
+    }
+    if (n == 0) fail(EIO, "write", path);
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd.get()) != 0) fail(errno, "fsync", path);
+  if (const int err = fd.close_checked(); err != 0) fail(err, "close", path);
+
+  // 5. Publish.
+  crash_point_in_write(WritePhase::BeforeRename);
+  const auto rename_failed = [&](int err) {
+    fail(err, "rename " + quoted(join(dir, temp)) + " to", path,
+         err == ENOENT || err == ENOTDIR ? ErrorCode::CannotCreateOutput : ErrorCode::Io);
+  };
+  if (!no_replace) {
+    if (::renameat(dir_fd, temp.c_str(), dir_fd, base.c_str()) != 0) rename_failed(errno);
+    guard.disarm();
+  } else {
+    int err = rename_noreplace_at(dir_fd, temp.c_str(), dir_fd, base.c_str());
+    if (unsupported(err)) {
+      // No renameat2 here (old kernel, NFS...): link(2) fails with EEXIST atomically too.
+      err = ::linkat(dir_fd, temp.c_str(), dir_fd, base.c_str(), 0) == 0 ? 0 : errno;
+      if (err == 0) {
+        ::unlinkat(dir_fd, temp.c_str(), 0);  // before the directory fsync: durable too
+        guard.disarm();
+      }
+    } else if (err == 0) {
+      guard.disarm();
+    }
+    if (err == EEXIST) return false;  // guard removes the temp file
+    if (err != 0) rename_failed(err);
+  }
+
+  // 6. Make the new directory entry durable.
+  if (::fsync(dir_fd) != 0) {
+    const int err = errno;
+    // A no-replace publication is undone so that "nothing is left behind" holds and a retry can
+    // commit again; a replacing one cannot be undone (the old file is gone already).
+    if (no_replace) ::unlinkat(dir_fd, base.c_str(), 0);
+    fail(err, "fsync directory", dir);
+  }
+  return true;
+}
+
+/// "a/b/c" -> {"a", "b", "c"}; an empty, "." or ".." component throws BeneathError(Escape).
+std::vector<std::string> split_beneath(const std::string& root, const std::string& relative) {
+  std::vector<std::string> parts;
+  std::size_t begin = 0;
+  while (begin <= relative.size()) {
+    const std::size_t end = std::min(relative.find('/', begin), relative.size());
+    parts.push_back(relative.substr(begin, end - begin));
+    const std::string& part = parts.back();
+    if (part.empty() || part == "." || part == "..")
+      throw BeneathError(
+          BeneathProblem::Escape, part,
+          quoted(join(root, relative)) + ": empty, '.' and '..' components are not allowed");
+    begin = end + 1;
+  }
+  return parts;
+}
+
+[[noreturn]] void beneath_fail(BeneathProblem problem, const std::string& root,
+                               const std::string& relative, const std::string& component) {
+  const std::string shown = quoted(join(root, relative));
+  switch (problem) {
+    case BeneathProblem::Missing:
+      throw BeneathError(problem, component, shown + " does not exist");
+    case BeneathProblem::Symlink:
+      throw BeneathError(problem, component,
+                         shown + " goes through a symbolic link (" + quoted(component) +
+                             "), which is not followed");
+    case BeneathProblem::NotDirectory:
+      throw BeneathError(problem, component,
+                         shown + ": " + quoted(component) + " is not a directory");
+    case BeneathProblem::NotRegular:
+    case BeneathProblem::Escape:
+      break;
+  }
+  throw BeneathError(problem, component, shown + " is not a regular file");
+}
+
+/// What the entry `name` in `dir_fd` is, without following it (Missing if it is not there).
+EntryKind kind_at(int dir_fd, const std::string& name, const std::string& shown) {
+  struct stat st {};
+  if (::fstatat(dir_fd, name.c_str(), &st, AT_SYMLINK_NOFOLLOW) != 0) {
+    if (errno == ENOENT || errno == ENOTDIR) return EntryKind::Missing;
+    fail(errno, "inspect", shown);
+  }
+  return kind_of(st.st_mode);
+}
+
+/// Opens `root` (following links) and then every component of `parts` but the last with
+/// openat(O_NOFOLLOW | O_DIRECTORY), creating missing folders when `create`. Returns the folder
+/// holding the last component, or an empty Fd when a folder is missing and `missing_ok`.
+Fd open_parent_beneath(const std::string& root, const std::string& relative,
+                       const std::vector<std::string>& parts, bool create, bool missing_ok) {
+  Fd dir(open_retry(root.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (dir.get() < 0) {
+    if (errno == ENOENT && missing_ok) return Fd();
+    if (errno == ENOENT) beneath_fail(BeneathProblem::Missing, root, relative, root);
+    fail(errno, "open directory", root);
+  }
+  std::string shown = root;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    const std::string& name = parts[i];
+    shown = join(shown, name);
+    for (int attempt = 0;; ++attempt) {
+      int next = -1;
+      do {
+        next = ::openat(dir.get(), name.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+      } while (next < 0 && errno == EINTR);
+      if (next >= 0) {
+        dir.reset(next);
+        break;
+      }
+      const int err = errno;
+      if (err == ELOOP || err == ENOTDIR) {
+        const EntryKind kind = kind_at(dir.get(), name, shown);
+        if (kind == EntryKind::Missing && attempt == 0) continue;  // replaced meanwhile
+        beneath_fail(
+            kind == EntryKind::Symlink ? BeneathProblem::Symlink : BeneathProblem::NotDirectory,
+            root, relative, name);
+      }
+      if (err != ENOENT) fail(err, "open directory", shown);
+      if (!create) {
+        if (missing_ok) return Fd();
+        beneath_fail(BeneathProblem::Missing, root, relative, name);
+      }
+      if (attempt > 2) fail(err, "create directory", shown);
+      if (::mkdirat(dir.get(), name.c_str(), 0755) == 0) {
+        if (::fsync(dir.get()) != 0) fail(errno, "fsync directory", parent_dir(shown));
+      } else if (errno != EEXIST) {
+        fail(errno, "create directory", shown, ErrorCode::CannotCreateOutput);
+      }
+    }
+  }
+  return dir;
+}
+
+/// Reads the open regular file `fd` (named `path` in messages) like FileSystem::read().
+std::string read_open_file(Fd& fd, const std::string& path, std::size_t max_bytes) {
+  struct stat st {};
+  if (::fstat(fd.get(), &st) != 0) fail(errno, "inspect", path);
+  if (!S_ISREG(st.st_mode)) {
+    throw Error(ErrorCode::InvalidInput, quoted(path) + " is not a regular file");
+  }
+  const auto too_large = [&] {
+    return Error(ErrorCode::InvalidInput,
+                 quoted(path) + " is larger than " + std::to_string(max_bytes) + " bytes");
+  };
+  if (static_cast<std::uint64_t>(st.st_size) > max_bytes) throw too_large();
+  // Read up to max_bytes + 1 so that a file that grew after fstat is still caught.
+  const std::size_t cap = max_bytes == SIZE_MAX ? max_bytes : max_bytes + 1;
+  std::string data;
+  data.resize(static_cast<std::size_t>(st.st_size) + 1);
+  std::size_t used = 0;
+  for (;;) {
+    if (used == data.size()) {
+      if (used > max_bytes) throw too_large();
+      data.resize(std::min(cap, std::max<std::size_t>(used * 2, 4096)));
+    }
+    const ssize_t n = ::read(fd.get(), data.data() + used, data.size() - used);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail(errno, "read", path);
+    }
+    if (n == 0) break;
+    used += static_cast<std::size_t>(n);
+  }
+  if (used > max_bytes) throw too_large();
+  // A file rewritten in place while it was read gives a torn copy that may even parse. Renames
+  // never tear (the open file keeps the old inode); in-place writes change size or times.
+  struct stat after {};
+  if (::fstat(fd.get(), &after) != 0) fail(errno, "inspect", path);
+  if (after.st_size != st.st_size || static_cast<std::size_t>(after.st_size) != used ||
+      after.st_mtim.tv_sec != st.st_mtim.tv_sec || after.st_mtim.tv_nsec != st.st_mtim.tv_nsec ||
+      after.st_ctim.tv_sec != st.st_ctim.tv_sec || after.st_ctim.tv_nsec != st.st_ctim.tv_nsec) {
+    throw Error(ErrorCode::Temporary,
+                quoted(path) +
+                    " changed while it was being read (written in place?); write it "
+                    "elsewhere and rename it into place");
+  }
+  data.resize(used);
+  return data;
+}
 
 }  // namespace
 
@@ -340,49 +575,7 @@ std::string PosixFileSystem::read(const std::string& path, std::size_t max_bytes
     }
     fail_missing_is_input(err, "open", path);
   }
-  struct stat st {};
-  if (::fstat(fd.get(), &st) != 0) fail(errno, "inspect", path);
-  if (!S_ISREG(st.st_mode)) {
-    throw Error(ErrorCode::InvalidInput, quoted(path) + " is not a regular file");
-  }
-  const auto too_large = [&] {
-    return Error(ErrorCode::InvalidInput,
-                 quoted(path) + " is larger than " + std::to_string(max_bytes) + " bytes");
-  };
-  if (static_cast<std::uint64_t>(st.st_size) > max_bytes) throw too_large();
-  // Read up to max_bytes + 1 so that a file that grew after fstat is still caught.
-  const std::size_t cap = max_bytes == SIZE_MAX ? max_bytes : max_bytes + 1;
-  std::string data;
-  data.resize(static_cast<std::size_t>(st.st_size) + 1);
-  std::size_t used = 0;
-  for (;;) {
-    if (used == data.size()) {
-      if (used > max_bytes) throw too_large();
-      data.resize(std::min(cap, std::max<std::size_t>(used * 2, 4096)));
-    }
-    const ssize_t n = ::read(fd.get(), data.data() + used, data.size() - used);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      fail(errno, "read", path);
-    }
-    if (n == 0) break;
-    used += static_cast<std::size_t>(n);
-  }
-  if (used > max_bytes) throw too_large();
-  // A file rewritten in place while it was read gives a torn copy that may even parse. Renames
-  // never tear (the open file keeps the old inode); in-place writes change size or times.
-  struct stat after {};
-  if (::fstat(fd.get(), &after) != 0) fail(errno, "inspect", path);
-  if (after.st_size != st.st_size || static_cast<std::size_t>(after.st_size) != used ||
-      after.st_mtim.tv_sec != st.st_mtim.tv_sec || after.st_mtim.tv_nsec != st.st_mtim.tv_nsec ||
-      after.st_ctim.tv_sec != st.st_ctim.tv_sec || after.st_ctim.tv_nsec != st.st_ctim.tv_nsec) {
-    throw Error(ErrorCode::Temporary,
-                quoted(path) +
-                    " changed while it was being read (written in place?); write it "
-                    "elsewhere and rename it into place");
-  }
-  data.resize(used);
-  return data;
+  return read_open_file(fd, path, max_bytes);
 }
 
 bool PosixFileSystem::write_atomic(const std::string& path, std::string_view bytes,
@@ -393,82 +586,17 @@ bool PosixFileSystem::write_atomic(const std::string& path, std::string_view byt
     throw Error(ErrorCode::CannotCreateOutput,
                 "cannot write " + quoted(path) + ": not a file name");
   }
-
-  // 1. Create a fresh temp file next to the destination.
-  Fd fd;
-  std::string temp;
-  for (int attempt = 0;; ++attempt) {
-    temp = join(dir, "." + base + ".tmp-" + std::to_string(::getpid()) + "-" +
-                         std::to_string(temp_counter.fetch_add(1)));
-    fd.reset(open_retry(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
-    if (fd.get() >= 0) break;
+  Fd dir_fd(open_retry(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (dir_fd.get() < 0) {
     const int err = errno;
-    if (err == EEXIST && attempt < 16) continue;  // a stale temp of an earlier process
     if (err == ENOENT || err == ENOTDIR) {
       throw Error(ErrorCode::CannotCreateOutput, "cannot write " + quoted(path) + ": directory " +
                                                      quoted(dir) + " does not exist (" +
                                                      errno_text(err) + ")");
     }
-    fail(err, "create temporary file " + quoted(temp) + " for", path);
+    fail(err, "open directory " + quoted(dir) + " for", path);
   }
-  TempFileGuard guard(temp);
-
-  // 2. Write everything, 3. fsync (never retried), 4. close (errors count).
-  std::size_t done = 0;
-  // Test builds write in two halves so that a crash point can stop in between.
-  const std::size_t half = kCrashPointsBuilt ? bytes.size() / 2 : 0;
-  while (done < bytes.size()) {
-    if (done >= half) crash_point_in_write(WritePhase::HalfWritten);
-    const std::size_t chunk = done < half ? half - done : bytes.size() - done;
-    const ssize_t n = ::write(fd.get(), bytes.data() + done, chunk);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      fail(errno, "write", path);
-    }
-    if (n == 0) fail(EIO, "write", path);
-    done += static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd.get()) != 0) fail(errno, "fsync", path);
-  if (const int err = fd.close_checked(); err != 0) fail(err, "close", path);
-
-  // 5. Publish.
-  crash_point_in_write(WritePhase::BeforeRename);
-  if (!no_replace) {
-    if (::rename(temp.c_str(), path.c_str()) != 0) {
-      const int err = errno;
-      fail(err, "rename " + quoted(temp) + " to", path,
-           err == ENOENT || err == ENOTDIR ? ErrorCode::CannotCreateOutput : ErrorCode::Io);
-    }
-    guard.disarm();
-  } else {
-    int err = rename_noreplace(temp.c_str(), path.c_str());
-    if (unsupported(err)) {
-      // No renameat2 here (old kernel, NFS...): link(2) fails with EEXIST atomically too.
-      err = ::link(temp.c_str(), path.c_str()) == 0 ? 0 : errno;
-      if (err == 0) {
-        ::unlink(temp.c_str());  // before the directory fsync, so that its removal is durable too
-        guard.disarm();
-      }
-    } else if (err == 0) {
-      guard.disarm();
-    }
-    if (err == EEXIST) return false;  // guard removes the temp file
-    if (err != 0) {
-      fail(err, "rename " + quoted(temp) + " to", path,
-           err == ENOENT || err == ENOTDIR ? ErrorCode::CannotCreateOutput : ErrorCode::Io);
-    }
-  }
-
-  // 6. Make the new directory entry durable.
-  try {
-    fsync_dir(dir);
-  } catch (...) {
-    // A no-replace publication is undone so that "nothing is left behind" holds and a retry can
-    // commit again; a replacing one cannot be undone (the old file is gone already).
-    if (no_replace) ::unlink(path.c_str());
-    throw;
-  }
-  return true;
+  return write_atomic_at(dir_fd.get(), dir, base, path, bytes, no_replace);
 }
 
 bool PosixFileSystem::rename(const std::string& from, const std::string& to, bool no_replace) {
@@ -575,6 +703,178 @@ std::uint64_t PosixFileSystem::free_bytes(const std::string& dir) {
   } while (rc != 0 && errno == EINTR);
   if (rc != 0) fail_missing_is_input(errno, "query free space of", dir);
   return static_cast<std::uint64_t>(st.f_bavail) * static_cast<std::uint64_t>(st.f_frsize);
+}
+
+std::string PosixFileSystem::read_beneath(const std::string& root, const std::string& relative,
+                                          std::size_t max_bytes, FileIdentity* identity) {
+  const std::vector<std::string> parts = split_beneath(root, relative);
+  const Fd dir = open_parent_beneath(root, relative, parts, false, false);
+  const std::string path = join(root, relative);
+  Fd fd;
+  do {
+    fd.reset(
+        ::openat(dir.get(), parts.back().c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK));
+  } while (fd.get() < 0 && errno == EINTR);
+  if (fd.get() < 0) {
+    const int err = errno;
+    if (err == ELOOP) beneath_fail(BeneathProblem::Symlink, root, relative, parts.back());
+    if (err == ENOENT) beneath_fail(BeneathProblem::Missing, root, relative, parts.back());
+    if (err == ENXIO) beneath_fail(BeneathProblem::NotRegular, root, relative, parts.back());
+    fail(err, "open", path);
+  }
+  struct stat st {};
+  if (::fstat(fd.get(), &st) != 0) fail(errno, "inspect", path);
+  if (!S_ISREG(st.st_mode)) beneath_fail(BeneathProblem::NotRegular, root, relative, parts.back());
+  if (identity != nullptr) *identity = {st.st_dev, st.st_ino};
+  return read_open_file(fd, path, max_bytes);
+}
+
+void PosixFileSystem::write_beneath(const std::string& root, const std::string& relative,
+                                    std::string_view bytes) {
+  const std::vector<std::string> parts = split_beneath(root, relative);
+  make_dirs(root);
+  const Fd dir = open_parent_beneath(root, relative, parts, true, false);
+  const std::string path = join(root, relative);
+  switch (kind_at(dir.get(), parts.back(), path)) {
+    case EntryKind::Missing:
+    case EntryKind::Regular:
+      break;
+    case EntryKind::Symlink:
+      beneath_fail(BeneathProblem::Symlink, root, relative, parts.back());
+    default:
+      beneath_fail(BeneathProblem::NotRegular, root, relative, parts.back());
+  }
+  write_atomic_at(dir.get(), parent_dir(path), parts.back(), path, bytes, false);
+}
+
+void PosixFileSystem::remove_beneath(const std::string& root, const std::string& relative) {
+  const std::vector<std::string> parts = split_beneath(root, relative);
+  const Fd dir = open_parent_beneath(root, relative, parts, false, true);
+  if (dir.get() < 0) return;
+  if (::unlinkat(dir.get(), parts.back().c_str(), 0) != 0 && errno != ENOENT)
+    fail(errno, "remove", join(root, relative));
+}
+
+void PosixFileSystem::remove_temps_beneath(const std::string& root, const std::string& relative) {
+  const std::vector<std::string> parts = split_beneath(root, relative);
+  Fd dir = open_parent_beneath(root, relative, parts, false, true);
+  if (dir.get() < 0) return;
+  const std::string shown = parent_dir(join(root, relative));
+  DIR* d = ::fdopendir(dir.get());
+  if (d == nullptr) fail(errno, "list directory", shown);
+  const int fd = dir.release();  // owned by `d` now
+  const std::string prefix = temp_file_prefix(parts.back());
+  std::vector<std::string> temps;
+  for (;;) {
+    errno = 0;
+    const dirent* entry = ::readdir(d);
+    if (entry == nullptr) break;
+    if (std::string_view(entry->d_name).starts_with(prefix)) temps.emplace_back(entry->d_name);
+  }
+  for (const std::string& name : temps)
+    if (kind_at(fd, name, join(shown, name)) == EntryKind::Regular) ::unlinkat(fd, name.c_str(), 0);
+  ::closedir(d);
+}
+
+std::optional<FileIdentity> PosixFileSystem::identity_beneath(const std::string& root,
+                                                              const std::string& relative) {
+  const std::vector<std::string> parts = split_beneath(root, relative);
+  const Fd dir = open_parent_beneath(root, relative, parts, false, true);
+  if (dir.get() < 0) return std::nullopt;
+  struct stat st {};
+  if (::fstatat(dir.get(), parts.back().c_str(), &st, AT_SYMLINK_NOFOLLOW) != 0) {
+    if (errno == ENOENT) return std::nullopt;
+    fail(errno, "inspect", join(root, relative));
+  }
+  return FileIdentity{st.st_dev, st.st_ino};
+}
+
+// --- The defaults: component checks with kind(), then the plain operations ------------------
+
+namespace {
+
+/// Checks every component of root/relative with kind(); returns the full path. Middle folders
+/// that are missing are created when `create`; otherwise a missing one returns "" if
+/// `missing_ok`. The last component must be a regular file (`last_must_exist`) or missing.
+std::string walk_beneath(FileSystem& fs, const std::string& root, const std::string& relative,
+                         bool create, bool missing_ok, bool last_must_exist) {
+  const std::vector<std::string> parts = split_beneath(root, relative);
+  std::string path = root;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    path = join(path, parts[i]);
+    const bool last = i + 1 == parts.size();
+    const EntryKind kind = fs.kind(path);
+    if (kind == EntryKind::Symlink) beneath_fail(BeneathProblem::Symlink, root, relative, parts[i]);
+    if (kind == EntryKind::Missing) {
+      if (last && !last_must_exist) break;
+      if (!last && create) {
+        fs.make_dirs(path);
+        continue;
+      }
+      if (missing_ok) return "";
+      beneath_fail(BeneathProblem::Missing, root, relative, parts[i]);
+    }
+    if (last ? kind != EntryKind::Regular : kind != EntryKind::Directory)
+      beneath_fail(last ? BeneathProblem::NotRegular : BeneathProblem::NotDirectory, root, relative,
+                   parts[i]);
+  }
+  return path;
+}
+
+}  // namespace
+
+std::string FileSystem::read_beneath(const std::string& root, const std::string& relative,
+                                     std::size_t max_bytes, FileIdentity* identity) {
+  const std::string path = walk_beneath(*this, root, relative, false, false, true);
+  if (identity != nullptr) *identity = {0, std::hash<std::string>{}(path)};
+  return read(path, max_bytes);
+}
+
+void FileSystem::write_beneath(const std::string& root, const std::string& relative,
+                               std::string_view bytes) {
+  make_dirs(root);
+  write_atomic(walk_beneath(*this, root, relative, true, false, false), bytes, false);
+}
+
+void FileSystem::remove_beneath(const std::string& root, const std::string& relative) {
+  try {
+    const std::string path = walk_beneath(*this, root, relative, false, true, false);
+    if (!path.empty() && kind(path) == EntryKind::Regular) remove(path);
+  } catch (const BeneathError&) {
+  }
+}
+
+void FileSystem::remove_temps_beneath(const std::string& root, const std::string& relative) {
+  std::string path;
+  try {
+    path = walk_beneath(*this, root, relative, false, true, false);
+  } catch (const BeneathError&) {
+    return;
+  }
+  if (path.empty()) return;
+  const std::string dir = parent_dir(path);
+  const std::string prefix = temp_file_prefix(relative.substr(relative.rfind('/') + 1));
+  for (const DirEntry& e : list(dir))
+    if (e.kind == EntryKind::Regular && e.name.starts_with(prefix)) remove(join(dir, e.name));
+}
+
+std::optional<FileIdentity> FileSystem::identity_beneath(const std::string& root,
+                                                         const std::string& relative) {
+  std::string path;
+  try {
+    path = walk_beneath(*this, root, relative, false, true, false);
+  } catch (const BeneathError& e) {
+    if (e.problem() == BeneathProblem::NotRegular) return FileIdentity{1, 0};  // not a file
+    return std::nullopt;
+  }
+  if (path.empty() || kind(path) == EntryKind::Missing) return std::nullopt;
+  return FileIdentity{0, std::hash<std::string>{}(path)};
+}
+
+std::string temp_file_prefix(std::string_view base) {
+  std::string prefix = ".";
+  prefix.append(base.substr(0, 200)).append(".tmp-");
+  return prefix;
 }
 
 }  // namespace bluenoise::service

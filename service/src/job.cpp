@@ -16,6 +16,7 @@ namespace {
 using json = nlohmann::json;
 
 constexpr std::size_t kMaxPathBytes = 4096;
+constexpr std::size_t kMaxNameBytes = 255;  ///< NAME_MAX on Linux file systems
 constexpr std::size_t kMaxJobIdLength = 128;
 constexpr int kMaxSubdivisionLevels = 12;
 
@@ -75,6 +76,12 @@ void check_relative_path(std::string_view path, std::string_view source, std::st
       fail("must not have empty components ('//' or a trailing '/'): '" + shown(path) + "'");
     if (component == "." || component == "..")
       fail("must not have '.' or '..' components: '" + shown(path) + "'");
+    if (component.size() > kMaxNameBytes) {
+      // No file system can hold such a name (NAME_MAX): refused before any work, not retried.
+      fail("has a component of " + std::to_string(component.size()) + " bytes, over the " +
+           std::to_string(kMaxNameBytes) + "-byte limit of a file name: '" +
+           shown(component.substr(0, 40)) + "...'");
+    }
     if (end == path.size()) break;
     begin = end + 1;
   }

@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <new>
 #include <vector>
 
@@ -42,17 +44,6 @@ class Stopwatch {
  private:
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
-
-std::vector<std::string> split_path(const std::string& relative) {
-  std::vector<std::string> parts;
-  std::size_t begin = 0;
-  while (begin <= relative.size()) {
-    const std::size_t end = std::min(relative.find('/', begin), relative.size());
-    parts.push_back(relative.substr(begin, end - begin));
-    begin = end + 1;
-  }
-  return parts;
-}
 
 /// Maps an exception from reading or sampling to a failure (Cancelled is handled by the caller).
 JobFailure failure_from_current_exception() {
@@ -132,6 +123,78 @@ nlohmann::json result_skeleton(const std::string& job_id, Disposition d,
             {"finished", rfc3339(finished)}}}};
 }
 
+/// The job failure for a path that cannot be resolved below its root.
+JobError beneath_failure(const BeneathError& e, const std::string& label,
+                         const std::string& relative, const char* root_name, bool output) {
+  const std::string shown = label + " '" + relative + "'";
+  switch (e.problem()) {
+    case BeneathProblem::Missing:
+      if (output) break;
+      return {FailureKind::InputMissing, shown + " does not exist under the " + root_name};
+    case BeneathProblem::Symlink:
+      return {FailureKind::BadJob, shown + " goes through a symbolic link ('" + e.component() +
+                                       "'); job paths may not leave the " + root_name +
+                                       " through links"};
+    case BeneathProblem::Escape:
+      return {FailureKind::BadJob, shown + ": empty, '.' and '..' components are not allowed"};
+    case BeneathProblem::NotDirectory:
+      if (output)
+        return {FailureKind::CannotCreateOutput, label + ": cannot create '" + relative + "': '" +
+                                                     e.component() + "' is not a directory"};
+      break;
+    case BeneathProblem::NotRegular:
+      if (output)
+        return {FailureKind::CannotCreateOutput, shown + " exists and is not a regular file"};
+      break;
+  }
+  return {output ? FailureKind::CannotCreateOutput : FailureKind::BadMesh,
+          shown + " is not a regular file"};
+}
+
+std::vector<std::string> output_paths(const JobSpec& job) {
+  std::vector<std::string> paths{job.samples_out};
+  if (!job.mesh_out.empty()) paths.push_back(job.mesh_out);
+  return paths;
+}
+
+/// Refuses, before any work, an output that is the job's input (the same file: both roots at
+/// ".", or a hard link), so that a job can never overwrite what it reads.
+void check_outputs(FileSystem& fs, const ServiceConfig& config, const JobSpec& job,
+                   const std::string& file_name, const FileIdentity& input) {
+  for (const std::string& relative : output_paths(job)) {
+    std::optional<FileIdentity> existing;
+    try {
+      existing = fs.identity_beneath(config.output_root, relative);
+    } catch (const BeneathError& e) {
+      throw beneath_failure(e, file_name + ": output", relative, "output root", true);
+    }
+    if (existing && *existing == input)
+      throw JobError(FailureKind::BadJob, file_name + ": output '" + relative +
+                                              "' is the job's input mesh ('" + job.input_mesh +
+                                              "'); a job may not overwrite its input");
+  }
+}
+
+void write_output(FileSystem& fs, const ServiceConfig& config, const std::string& relative,
+                  const std::string& label, std::string_view bytes) {
+  try {
+    fs.write_beneath(config.output_root, relative, bytes);
+  } catch (const BeneathError& e) {
+    throw beneath_failure(e, label, relative, "output root", true);
+  }
+}
+
+void remove_outputs(FileSystem& fs, const ServiceConfig& config,
+                    const std::vector<std::string>& written) {
+  for (const std::string& relative : written) {
+    try {
+      fs.remove_beneath(config.output_root, relative);
+    } catch (const std::exception&) {
+      // Best effort: the failed result lists no outputs either way.
+    }
+  }
+}
+
 }  // namespace
 
 std::string json_text(const nlohmann::json& value) {
@@ -144,52 +207,68 @@ WorkerInfo this_worker(std::string instance) {
   return {std::move(instance), host, static_cast<long>(getpid()), BLUENOISE_VERSION};
 }
 
-std::string resolve_input(FileSystem& fs, const std::string& root, const std::string& relative,
-                          const std::string& label) {
-  std::string path = root;
-  const std::vector<std::string> parts = split_path(relative);
-  for (std::size_t i = 0; i < parts.size(); ++i) {
-    path = join(path, parts[i]);
-    const EntryKind kind = fs.kind(path);
-    const bool last = i + 1 == parts.size();
-    if (kind == EntryKind::Missing)
-      throw JobError(FailureKind::InputMissing,
-                     label + " '" + relative + "' does not exist under the input root");
-    if (kind == EntryKind::Symlink)
-      throw JobError(FailureKind::BadJob,
-                     label + " '" + relative + "' goes through a symbolic link ('" + parts[i] +
-                         "'); job paths may not leave the input root through links");
-    if (last ? kind != EntryKind::Regular : kind != EntryKind::Directory)
-      throw JobError(FailureKind::BadMesh, label + " '" + relative + "' is not a regular file");
-  }
-  return path;
+namespace {
+
+std::uint64_t memory_limit_of_cgroup() {
+  std::FILE* f = std::fopen("/sys/fs/cgroup/memory.max", "r");
+  if (f == nullptr) return 0;
+  unsigned long long value = 0;
+  const bool number = std::fscanf(f, "%llu", &value) == 1;  // "max" means no limit
+  std::fclose(f);
+  return number ? value : 0;
 }
 
-std::string prepare_output(FileSystem& fs, const std::string& root, const std::string& relative,
-                           const std::string& label) {
-  std::string path = root;
-  const std::vector<std::string> parts = split_path(relative);
-  for (std::size_t i = 0; i < parts.size(); ++i) {
-    path = join(path, parts[i]);
-    const EntryKind kind = fs.kind(path);
-    const bool last = i + 1 == parts.size();
-    if (kind == EntryKind::Symlink)
-      throw JobError(FailureKind::BadJob,
-                     label + " '" + relative + "' goes through a symbolic link ('" + parts[i] +
-                         "'); job paths may not leave the output root through links");
-    if (last) {
-      if (kind != EntryKind::Missing && kind != EntryKind::Regular)
-        throw JobError(FailureKind::CannotCreateOutput,
-                       label + " '" + relative + "' exists and is not a regular file");
-    } else if (kind == EntryKind::Missing) {
-      fs.make_dirs(path);
-    } else if (kind != EntryKind::Directory) {
-      throw JobError(
-          FailureKind::CannotCreateOutput,
-          label + ": cannot create '" + relative + "': '" + parts[i] + "' is not a directory");
-    }
+std::string gib_text(double bytes) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.0f bytes (%.2f GiB)", bytes, bytes / double(1ull << 30));
+  return text;
+}
+
+}  // namespace
+
+double estimate_memory_bytes(const TriangleMesh& mesh, const PipelineOptions& options) {
+  const auto input_vertices = static_cast<double>(mesh.positions.size());
+  double sub_vertices = input_vertices;
+  if (options.subdivision == SubdivisionMode::Auto) {
+    double alpha = options.sampling.alpha;
+    if (!(alpha > 0.0))
+      alpha = options.features == FeatureMode::Uniform ? kDefaultUniformAlpha : kDefaultAlpha;
+    const double area = surface_area(mesh);
+    const double r_min =
+        minimum_radius(area, std::max<std::size_t>(options.sampling.target_samples, 1), alpha);
+    const double h_sub = options.auto_edge_fraction * r_min;
+    if (h_sub > 0.0 && std::isfinite(area))
+      sub_vertices = std::max(sub_vertices, kSubVerticesPerArea * area / (h_sub * h_sub));
+  } else {
+    sub_vertices *= std::pow(4.0, std::max(0, options.subdivision_levels));
   }
-  return path;
+  const auto samples = static_cast<double>(options.sampling.target_samples);
+  // The samples themselves (position, normal, radius, class) are small beside M_sub.
+  return sub_vertices * kBytesPerSubVertex + samples * 64.0 +
+         static_cast<double>(mesh.triangles.size()) * 64.0;
+}
+
+std::uint64_t default_max_memory_bytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES);
+  const long page = ::sysconf(_SC_PAGESIZE);
+  std::uint64_t total = pages > 0 && page > 0
+                            ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page)
+                            : std::uint64_t{8} << 30;
+  if (const std::uint64_t cgroup = memory_limit_of_cgroup(); cgroup > 0 && cgroup < total)
+    total = cgroup;
+  return total / 2;
+}
+
+void check_memory_limit(const TriangleMesh& mesh, const PipelineOptions& options,
+                        std::uint64_t limit, const std::string& label) {
+  if (limit == 0) limit = default_max_memory_bytes();
+  const double estimate = estimate_memory_bytes(mesh, options);
+  if (estimate > static_cast<double>(limit))
+    throw Error(ErrorCode::Usage,
+                label + ": needs an estimated " + gib_text(estimate) + " of memory for " +
+                    std::to_string(options.sampling.target_samples) +
+                    " samples, above max_memory_bytes = " + gib_text(static_cast<double>(limit)) +
+                    "; ask for fewer samples or raise max_memory_bytes");
 }
 
 nlohmann::json failure_result(const std::string& job_id, const JobFailure& failure, int attempt,
@@ -211,6 +290,7 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
   nlohmann::json outputs = nlohmann::json::array();
   const ServiceConfig& config = context.config;
   FileSystem& fs = context.fs;
+  std::vector<std::string> written;  // outputs already renamed into place
 
   try {
     std::string bytes;
@@ -239,10 +319,12 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
       if (context.on_stage) context.on_stage(stage, ms);
     };
     std::string mesh_bytes;
+    FileIdentity input_identity;
     try {
-      mesh_bytes =
-          fs.read(resolve_input(fs, config.input_root, job.input_mesh, file_name + ": input.mesh"),
-                  config.max_input_bytes);
+      mesh_bytes = fs.read_beneath(config.input_root, job.input_mesh, config.max_input_bytes,
+                                   &input_identity);
+    } catch (const BeneathError& e) {
+      throw beneath_failure(e, file_name + ": input.mesh", job.input_mesh, "input root", false);
     } catch (const Error& e) {
       if (e.code() == ErrorCode::InvalidInput)
         throw JobError(FailureKind::BadMesh, file_name + ": input.mesh: " + e.what());
@@ -250,9 +332,12 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
         throw JobError(FailureKind::InputChanged, file_name + ": input.mesh: " + e.what());
       throw;
     }
+    check_outputs(fs, config, job, file_name, input_identity);
+    if (context.reserve_outputs) context.reserve_outputs(file_name, output_paths(job));
     Stopwatch load_clock;
     const LoadedMesh loaded = read_mesh_from_memory(mesh_bytes, job.input_mesh);
     mesh_bytes = std::string();
+    check_memory_limit(loaded.mesh, options, config.max_memory_bytes, file_name);
     crash_point("run_job", file_name);
     PipelineResult sampled = sample_loaded(loaded, job.input_mesh, load_clock.lap(), options);
     run.run_ms = clock.lap();
@@ -262,9 +347,8 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
     const std::string ply = samples_ply_bytes(sampled.samples, encoding);
     {
       const CrashPointsInWrite crash_in_write("mid_output", "", file_name);
-      fs.write_atomic(
-          prepare_output(fs, config.output_root, job.samples_out, file_name + ": outputs.samples"),
-          ply, false);
+      write_output(fs, config, job.samples_out, file_name + ": outputs.samples", ply);
+      written.push_back(job.samples_out);
     }
     crash_point("after_output_rename", file_name);
     outputs.push_back({{"role", "samples"},
@@ -274,9 +358,8 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
     if (sampled.remesh) {
       const std::string mesh =
           mesh_file_bytes(job.mesh_out, *sampled.remesh, &sampled.remesh_vertices, encoding);
-      fs.write_atomic(
-          prepare_output(fs, config.output_root, job.mesh_out, file_name + ": outputs.mesh"), mesh,
-          false);
+      write_output(fs, config, job.mesh_out, file_name + ": outputs.mesh", mesh);
+      written.push_back(job.mesh_out);
       outputs.push_back({{"role", "mesh"},
                          {"path", job.mesh_out},
                          {"bytes", mesh.size()},
@@ -290,11 +373,15 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
     run.samples = sampled.samples.size();
     run.disposition = Disposition::Done;
   } catch (const Cancelled&) {
+    remove_outputs(fs, config, written);
     run.cancelled = true;
     return run;
   } catch (...) {
     run.failure = failure_from_current_exception();
     run.disposition = disposition(run.failure->kind);
+    // A job that did not succeed leaves no outputs (a half set would look like a result).
+    remove_outputs(fs, config, written);
+    outputs = nlohmann::json::array();
   }
 
   const double finished = wall_now();

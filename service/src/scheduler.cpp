@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/service/scheduler.h"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include "bluenoise/errors.h"
 #include "bluenoise/service/crash_point.h"
 #include "bluenoise/service/job.h"
+#include "bluenoise/service/sha256.h"
 
 namespace bluenoise::service {
 namespace {
@@ -28,32 +30,22 @@ bool is_temp_file(std::string_view name) {
 /// A worker that died while writing a job's output left the temp file of write_atomic next to
 /// it (the sweep at start covers only the spool). The job's next claim removes it: the job is
 /// claimed here, so nobody else writes there. Best effort: a job that does not parse has no
-/// outputs, and its run reports the real problem. Directories are checked with lstat on the
-/// way down, so a symlink never leads the removal out of the output root.
+/// outputs, and its run reports the real problem. The folders are resolved below the output
+/// root without following links (FileSystem::remove_temps_beneath).
 void remove_stale_output_temps(FileSystem& fs, const ServiceConfig& config,
                                const std::string& job_path, const std::string& name) {
   try {
     const JobSpec job = parse_job(fs.read(job_path, config.job.json.max_bytes), name, config.job);
-    for (const std::string& relative : {job.samples_out, job.mesh_out}) {
-      if (relative.empty()) continue;
-      std::string dir = config.output_root;
-      std::string_view rest = relative;
-      bool safe = fs.kind(dir) == EntryKind::Directory;
-      while (safe && rest.find('/') != std::string_view::npos) {
-        const std::size_t slash = rest.find('/');
-        dir = join(dir, rest.substr(0, slash));
-        rest.remove_prefix(slash + 1);
-        safe = fs.kind(dir) == EntryKind::Directory;
-      }
-      if (!safe) continue;
-      std::string prefix = ".";  // built in steps: GCC 12 warns (-Wrestrict) on "." + string
-      prefix.append(rest).append(".tmp-");
-      for (const DirEntry& e : fs.list(dir))
-        if (e.kind == EntryKind::Regular && e.name.starts_with(prefix))
-          fs.remove(join(dir, e.name));
-    }
+    for (const std::string& relative : {job.samples_out, job.mesh_out})
+      if (!relative.empty()) fs.remove_temps_beneath(config.output_root, relative);
   } catch (const std::exception&) {
   }
+}
+
+/// "inbox/<first 60 bytes of name>..." for messages about names that may be very long.
+std::string shown_name(const std::string& name) {
+  return name.size() <= 60 ? name
+                           : name.substr(0, 60) + "... (" + std::to_string(name.size()) + " bytes)";
 }
 
 }  // namespace
@@ -193,12 +185,24 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
   while (claims.size() < capacity) {
     const std::optional<std::string> next = next_pending();
     if (!next) break;
-    const std::string& name = *next;
+    const std::string& inbox_name = *next;
+    // Over-long names are claimed under a shortened one, so that every spool name (results,
+    // temp files) stays under NAME_MAX; such a name is never a job id.
+    const std::string name = spool_name(inbox_name);
     int attempt_begun = 0;
     try {
-      const std::string inbox_path = join(spool_.inbox(), name);
+      const std::string inbox_path = join(spool_.inbox(), inbox_name);
       const EntryKind kind = fs_.kind(inbox_path);
       if (kind == EntryKind::Missing || kind == EntryKind::Directory) continue;
+      bool running_here = false;
+      {
+        std::scoped_lock lock(mutex_);
+        running_here = in_flight_.count(name) > 0;
+      }
+      if (running_here) {  // resubmitted while it runs here: it waits until this run ends
+        defer_resubmission(name, "this instance");
+        continue;
+      }
       // A job with crashed attempts may be what killed the worker, or it may only have been in
       // flight beside the job that did: it runs alone, so only the culprit is charged again.
       const int crashed_before = spool_.attempts(name).crashed;
@@ -214,7 +218,20 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
           break;
         }
       }
-      if (!spool_.claim(instance(), name)) continue;  // another instance was faster
+      if (!spool_.claim(instance(), inbox_name, name)) continue;  // another one was faster
+      // The same id claimed by another live instance: resubmitted while that one runs it. Its
+      // attempt is not a crash, and running it twice would break the committed checksum; the
+      // copy waits in deferred/ (a committed id then makes it a duplicate).
+      if (kind == EntryKind::Regular && name == inbox_name) {
+        bool busy_elsewhere = false;
+        for (const std::string& owner : spool_.other_claimants(instance(), name))
+          if (!fs_.try_lock(spool_.lock_file(owner))) busy_elsewhere = true;
+        if (busy_elsewhere) {
+          spool_.defer(instance(), name, clock_.now() + config_.backoff_initial_s);
+          note_resubmission_deferred(name, "another instance");
+          continue;
+        }
+      }
       // The mtime after the rename (which keeps it): before it, another instance may take it.
       std::optional<double> enqueued;
       if (kind == EntryKind::Regular) enqueued = fs_.mtime(join(spool_.claimed(instance()), name));
@@ -225,7 +242,7 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
         settle_without_running(
             name,
             {FailureKind::NotAJob,
-             "inbox/" + name + " is not a regular file (" +
+             "inbox/" + shown_name(inbox_name) + " is not a regular file (" +
                  (kind == EntryKind::Symlink ? "a symbolic link, not followed" : "a special file") +
                  ")"},
             1, times);
@@ -234,13 +251,13 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
       if (!job_id_from_file_name(name)) {
         settle_without_running(
             name,
-            {FailureKind::NotAJob, "inbox/" + name +
+            {FailureKind::NotAJob, "inbox/" + shown_name(inbox_name) +
                                        ": not a job file name (want <job_id>.json with job_id "
                                        "made of [A-Za-z0-9._-], at most 128 characters)"},
             1, times);
         continue;
       }
-      if (spool_.committed_status(name)) {  // committed before: roll forward, never run twice
+      if (spool_.committed_status(name)) {  // committed before: never run twice
         roll_forward(instance(), name);
         std::scoped_lock lock(mutex_);
         ++counters_.duplicates;
@@ -355,6 +372,10 @@ JobRun Scheduler::run(const Claim& claim, CancelFlag cancel) {
             log_.info("job_stage", {{"job", claim.name}, {"stage", stage}, {"ms", ms}});
             record_stage(stage, ms);
           },
+      .reserve_outputs =
+          [this](const std::string& name, const std::vector<std::string>& outputs) {
+            reserve_outputs(name, outputs);
+          },
   };
   return run_job(context, join(spool_.claimed(instance()), claim.name), claim.name, claim.attempt,
                  claim.times);
@@ -383,20 +404,114 @@ void Scheduler::complete(const Claim& claim, const JobRun& run) {
     }
     commit_terminal(claim.name, run);
   } catch (const std::exception& e) {
-    // The commit itself failed (disk full, I/O): nothing was published, so the job is deferred,
-    // through hand_back() when even the deferral marker cannot be written.
     log_.error("commit_failed", {{"job", claim.name}, {"message", e.what()}});
+    // A spool folder deleted while serving (results/, say) is recreated and the commit tried
+    // once more at once; commit_terminal() is safe to repeat (no-replace result, then moves).
+    try {
+      if (repair_layout()) {
+        commit_terminal(claim.name, run);
+        std::scoped_lock lock(mutex_);
+        erase_in_flight(claim.name);
+        return;
+      }
+    } catch (const std::exception&) {
+    }
+    // Still failing (disk full, I/O): the job is deferred, through hand_back() when even the
+    // deferral marker cannot be written.
+    const double due = clock_.now() + config_.backoff_initial_s;
     try {
       spool_.mark_deferred(claim.name, claim.attempt,
                            json_text(nlohmann::json{{"commit_error", e.what()}}));
-      spool_.defer(instance(), claim.name, clock_.now() + config_.backoff_initial_s);
+      spool_.defer(instance(), claim.name, due);
     } catch (const Error& again) {
       hand_back(claim.name, claim.attempt, again, "commit");
       return;
     }
+    log_.warn("job_deferred", {{"job", claim.name},
+                               {"attempt", claim.attempt},
+                               {"code", "commit_failed"},
+                               {"message", std::string("commit failed: ") + e.what()},
+                               {"retry_in_s", config_.backoff_initial_s}});
+    std::scoped_lock lock(mutex_);
+    ++counters_.deferred;
+    next_deferred_ = std::min(next_deferred_, due);
   }
   std::scoped_lock lock(mutex_);
   erase_in_flight(claim.name);
+}
+
+bool Scheduler::repair_layout() {
+  const std::vector<std::string> missing = spool_.missing_folders();
+  if (missing.empty()) {
+    spool_ok_ = true;
+    return false;
+  }
+  try {
+    spool_.create_layout();
+    fs_.make_dirs(spool_.claimed(instance()));
+  } catch (const Error& e) {
+    spool_ok_ = false;
+    log_.error("spool_folder_missing", {{"folders", missing}, {"message", e.what()}});
+    return false;
+  }
+  spool_ok_ = true;
+  log_.warn("spool_folder_recreated", {{"folders", missing}});
+  if (std::find(missing.begin(), missing.end(), "inbox") != missing.end()) {
+    inbox_recreated_ = true;
+  }
+  return true;
+}
+
+bool Scheduler::take_inbox_recreated() { return inbox_recreated_.exchange(false); }
+
+void Scheduler::reserve_outputs(const std::string& name, const std::vector<std::string>& outputs) {
+  for (const std::string& relative : outputs) {
+    const std::string record = join(spool_.owners(), sha256_hex(relative) + ".json");
+    const std::string mine = nlohmann::json{{"job", name}, {"path", relative}}.dump() + "\n";
+    for (int attempt = 0; attempt < 3; ++attempt) {
+      if (fs_.write_atomic(record, mine, true)) break;
+      std::string owner;
+      try {
+        const nlohmann::json doc =
+            nlohmann::json::parse(fs_.read(record, 64 * 1024), nullptr, false);
+        if (doc.is_object() && doc.contains("job") && doc["job"].is_string())
+          owner = doc["job"].get<std::string>();
+      } catch (const Error&) {
+        continue;  // removed meanwhile: try again
+      }
+      if (owner == name) break;  // an earlier attempt of this job
+      const std::optional<std::string> status =
+          owner.empty() ? std::nullopt : spool_.committed_status(owner);
+      if ((status && *status == "succeeded") || (!owner.empty() && spool_.job_pending(owner)))
+        throw JobError(FailureKind::BadJob, name + ": output '" + relative + "' belongs to job " +
+                                                owner +
+                                                (status ? " (committed)" : " (not finished yet)") +
+                                                "; two jobs may not write the same output");
+      // The owner failed or is gone: its claim is stale.
+      fs_.write_atomic(record, mine, false);
+      break;
+    }
+    std::scoped_lock lock(mutex_);
+    reserved_[name].push_back(record);
+  }
+}
+
+void Scheduler::release_outputs(const std::string& name) {
+  std::vector<std::string> records;
+  {
+    std::scoped_lock lock(mutex_);
+    const auto it = reserved_.find(name);
+    if (it == reserved_.end()) return;
+    records = std::move(it->second);
+    reserved_.erase(it);
+  }
+  for (const std::string& record : records) {
+    try {
+      const nlohmann::json doc = nlohmann::json::parse(fs_.read(record, 64 * 1024), nullptr, false);
+      if (doc.is_object() && doc.value("job", "") == name) fs_.remove(record);
+    } catch (const Error&) {
+    }
+  }
 }
 
 void Scheduler::commit_terminal(const std::string& name, const JobRun& run) {
@@ -408,6 +523,12 @@ void Scheduler::commit_terminal(const std::string& name, const JobRun& run) {
   // work/ before the move: a job file still in claimed/ is rolled forward, which clears work/
   // again; once it is in done/ nothing would remove a work/ folder a crash left behind.
   spool_.clear_work(name);
+  if (run.disposition != Disposition::Done) {
+    release_outputs(name);  // a job that did not succeed leaves no outputs to own
+  } else {
+    std::scoped_lock lock(mutex_);
+    reserved_.erase(name);
+  }
   spool_.finish(instance(), name, run.disposition);
   nlohmann::json fields = {{"job", name},
                            {"status", run.result.value("status", "")},
@@ -473,10 +594,15 @@ JobRun Scheduler::timed_out(const Claim& claim, double timeout_s) const {
   run.disposition = Disposition::Failed;
   run.failure = JobFailure{
       FailureKind::Timeout,
-      claim.name + ": stopped after limits.timeout_s = " + std::to_string(timeout_s) + " s"};
+      claim.name + ": stopped after limits.timeout_s = " + fmt::format("{}", timeout_s) + " s"};
   run.job_id = job_id_from_file_name(claim.name).value_or(claim.name);
-  run.result =
-      failure_result(run.job_id, *run.failure, claim.attempt, worker_, claim.times, clock_.now());
+  // The job ran from its claim until now: the result says so (timings and timestamps).
+  const double now = clock_.now();
+  run.result = failure_result(run.job_id, *run.failure, claim.attempt, worker_, claim.times, now);
+  const double ms = std::max(0.0, now - claim.times.claimed) * 1e3;
+  run.result["timings_ms"]["run"] = ms;
+  run.result["timings_ms"]["total"] = ms;
+  run.result["timestamps"]["started"] = rfc3339(claim.times.claimed);
   return run;
 }
 
@@ -484,6 +610,12 @@ JobRun Scheduler::timed_out(const Claim& claim, double timeout_s) const {
 /// the inbox (its attempt folder stays and counts as a crash).
 void Scheduler::roll_forward(const std::string& owner, const std::string& name) {
   const std::optional<std::string> status = spool_.committed_status(name);
+  if (status && spool_.terminal_has(*status, name)) {
+    // The original's job file is in its terminal folder already: this is a resubmission. Keep
+    // the original (job file and result) and reject the copy under its own name.
+    reject_duplicate(owner, name, *status);
+    return;
+  }
   if (status) {
     spool_.clear_work(name);  // before the move, as in commit_terminal
     spool_.finish(owner, name, disposition_of_status(*status));
@@ -519,6 +651,7 @@ std::size_t Scheduler::recover_dead_instances() {
       ++recovered;
     }
     if (fs_.list(spool_.claimed(owner)).empty()) fs_.remove(spool_.claimed(owner));
+    fs_.remove(spool_.instance_status_file(owner));  // dead: no longer part of the health
     fs_.remove(spool_.lock_file(owner));
   }
   next_recovery_ = clock_.now() + config_.stale_check_interval_s;
@@ -541,7 +674,10 @@ void Scheduler::maintain(std::string_view state) {
   }
   if (now >= next_recovery_) recover_dead_instances();
   if (now >= next_rescan_) rescan();
-  if (now >= next_heartbeat_) write_status(state);
+  if (now >= next_heartbeat_) {
+    repair_layout();  // a deleted spool folder is noticed at the next heartbeat at the latest
+    write_status(state);
+  }
 }
 
 double Scheduler::next_timer() const {
@@ -617,10 +753,13 @@ void Scheduler::write_status(std::string_view state) {
                                      {"duplicates", c.duplicates}}},
                                    {"conditions",
                                     {{"disk_low", disk_low},
+                                     {"spool_ok", spool_ok_.load()},
                                      {"free_bytes_output", json_of(free_output)},
                                      {"free_bytes_spool", json_of(free_spool)},
                                      {"min_free_bytes", config_.min_free_bytes}}}};
-    fs_.write_atomic(spool_.status_file(), json_text(status), false);
+    const std::string text = json_text(status);
+    fs_.write_atomic(spool_.instance_status_file(instance()), text, false);
+    fs_.write_atomic(spool_.status_file(), text, false);
     if (!config_.metrics_file.empty())
       fs_.write_atomic(config_.metrics_file, metrics_text(counts, disk_low), false);
   } catch (const Error& e) {
@@ -663,6 +802,53 @@ std::string Scheduler::metrics_text(const nlohmann::json& counts, bool disk_low)
   text += "# TYPE bluenoise_disk_low gauge\nbluenoise_disk_low " +
           std::string(disk_low ? "1" : "0") + "\n";
   return text;
+}
+
+void Scheduler::reject_duplicate(const std::string& owner, const std::string& name,
+                                 const std::string& status) {
+  const std::string claimed = join(spool_.claimed(owner), name);
+  std::string bytes;
+  try {
+    bytes = fs_.read(claimed, config_.job.json.max_bytes);
+  } catch (const Error&) {
+    bytes = name;  // unreadable copy: named after the original alone
+  }
+  const std::string copy = duplicate_name(name, bytes);
+  const std::string id = job_id_from_file_name(name).value_or(name);
+  const JobFailure failure{FailureKind::DuplicateJob,
+                           "inbox/" + name + ": job '" + id + "' was already committed (" + status +
+                               ", results/" + name +
+                               "); the original is kept and this copy is rejected as " + copy};
+  const double now = clock_.now();
+  const nlohmann::json result = failure_result(id, failure, 1, worker_, {std::nullopt, now}, now);
+  // No-replace: a crash after this commit rolls forward to the same name (same bytes).
+  (void)spool_.commit_result(copy, json_text(result));
+  spool_.finish(owner, name, Disposition::Rejected, copy);
+  log_.warn("job_failed", {{"job", name},
+                           {"status", "rejected"},
+                           {"code", failure_code(failure.kind)},
+                           {"message", failure.message}});
+  std::scoped_lock lock(mutex_);
+  ++counters_.rejected;
+}
+
+void Scheduler::defer_resubmission(const std::string& name, const char* where) {
+  if (spool_.defer_from_inbox(name, clock_.now() + config_.backoff_initial_s))
+    note_resubmission_deferred(name, where);
+}
+
+void Scheduler::note_resubmission_deferred(const std::string& name, const char* where) {
+  const double due = clock_.now() + config_.backoff_initial_s;
+  log_.warn("job_deferred",
+            {{"job", name},
+             {"attempt", 0},
+             {"code", "job_in_flight"},
+             {"message", "inbox/" + name + " was submitted again while " + std::string(where) +
+                             " runs it; it waits until that run ends"},
+             {"retry_in_s", config_.backoff_initial_s}});
+  std::scoped_lock lock(mutex_);
+  ++counters_.deferred;
+  next_deferred_ = std::min(next_deferred_, due);
 }
 
 std::size_t Scheduler::process_available() {

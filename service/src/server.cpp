@@ -81,7 +81,8 @@ void drain_eventfd(int fd) {
 }
 
 /// Reads pending inotify events; returns false on queue overflow (a rescan is needed).
-bool read_inotify(int fd, Scheduler& scheduler) {
+/// Sets `watch_lost` when the inbox itself was deleted or moved away (the watch is gone).
+bool read_inotify(int fd, Scheduler& scheduler, bool& watch_lost) {
   alignas(inotify_event) char buffer[64 * 1024];
   bool complete = true;
   for (;;) {
@@ -90,6 +91,7 @@ bool read_inotify(int fd, Scheduler& scheduler) {
     for (ssize_t offset = 0; offset < n;) {
       const auto* event = reinterpret_cast<const inotify_event*>(buffer + offset);
       if (event->mask & IN_Q_OVERFLOW) complete = false;
+      if (event->mask & (IN_IGNORED | IN_DELETE_SELF | IN_MOVE_SELF)) watch_lost = true;
       if (event->len > 0) scheduler.notice(event->name);
       offset += static_cast<ssize_t>(sizeof(inotify_event) + event->len);
     }
@@ -142,11 +144,13 @@ int serve(const ServeOptions& options) {
   }
 
   Fd inotify_fd;
+  const auto watch_inbox = [&] {
+    return inotify_add_watch(inotify_fd.get(), scheduler.spool().inbox().c_str(),
+                             IN_MOVED_TO | IN_CLOSE_WRITE | IN_DELETE_SELF | IN_MOVE_SELF) >= 0;
+  };
   if (!options.poll) {
     inotify_fd = Fd(inotify_init1(IN_NONBLOCK | IN_CLOEXEC));
-    if (inotify_fd.get() < 0 ||
-        inotify_add_watch(inotify_fd.get(), scheduler.spool().inbox().c_str(),
-                          IN_MOVED_TO | IN_CLOSE_WRITE) < 0) {
+    if (inotify_fd.get() < 0 || !watch_inbox()) {
       log.warn("inotify_unavailable", {{"message", "falling back to polling"}});
       inotify_fd = Fd();
     }
@@ -252,9 +256,21 @@ int serve(const ServeOptions& options) {
       for (const std::string& name : finished) running.erase(name);
       finished.clear();
     }
+    bool watch_lost = false;
     if (inotify_fd.get() >= 0 && (fds[2].revents & POLLIN) &&
-        !read_inotify(inotify_fd.get(), scheduler)) {
+        !read_inotify(inotify_fd.get(), scheduler, watch_lost)) {
       log.info("inotify_overflow", {{"action", "rescan"}});
+      scheduler.rescan();
+    }
+    if (watch_lost) scheduler.repair_layout();  // the inbox was deleted: recreate it now
+    if (scheduler.take_inbox_recreated() && inotify_fd.get() >= 0) {
+      // A recreated inbox is a new directory: the old watch died with the old one.
+      if (watch_inbox()) {
+        log.info("inotify_rearmed", {{"path", scheduler.spool().inbox()}});
+      } else {
+        log.warn("inotify_unavailable", {{"message", "falling back to polling"}});
+        inotify_fd = Fd();
+      }
       scheduler.rescan();
     }
     for (const auto& [name, job] : running) {
@@ -291,37 +307,76 @@ int serve(const ServeOptions& options) {
   return 0;
 }
 
-int healthcheck(const std::string& spool) {
-  const std::string path = join(spool, "status.json");
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  const nlohmann::json status = nlohmann::json::parse(text.str(), nullptr, false);
-  if (!in || !status.is_object()) {
-    std::printf("unhealthy: %s is missing or unreadable\n", path.c_str());
-    return 1;
-  }
-  const double now =
-      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+namespace {
+
+/// One instance's verdict: "" when healthy, else why not.
+std::string instance_problem(const nlohmann::json& status, double now) {
   const double age = now - status.value("updated_at_s", 0.0);
   const double limit = std::max(10.0, 3.0 * status.value("heartbeat_interval_s", 2.0));
   const std::string state = status.value("state", "");
-  if (state != "running" && state != "draining") {
-    std::printf("unhealthy: instance %s is %s\n", status.value("instance", "?").c_str(),
-                state.c_str());
-    return 1;
-  }
+  char text[160];
+  if (state != "running" && state != "draining") return "it is " + state;
   if (age > limit) {
-    std::printf("unhealthy: heartbeat is %.1f s old (limit %.1f s)\n", age, limit);
+    std::snprintf(text, sizeof text, "heartbeat is %.1f s old (limit %.1f s; stopped or hung?)",
+                  age, limit);
+    return text;
+  }
+  const nlohmann::json conditions = status.value("conditions", nlohmann::json::object());
+  if (conditions.value("disk_low", false)) return "disk low (" + conditions.dump() + ")";
+  if (!conditions.value("spool_ok", true))
+    return "spool folders are missing and cannot be recreated";
+  return "";
+}
+
+nlohmann::json read_status(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return in ? nlohmann::json::parse(text.str(), nullptr, false) : nlohmann::json();
+}
+
+}  // namespace
+
+int healthcheck(const std::string& spool, const std::string& instance) {
+  const double now =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const std::string dir = join(spool, "instances");
+  constexpr std::string_view kSuffix = ".status.json";
+  std::vector<std::string> names;
+  if (!instance.empty()) {
+    names.push_back(instance);
+  } else {
+    PosixFileSystem fs;
+    for (const DirEntry& e : fs.list(dir))
+      if (e.kind == EntryKind::Regular && e.name.ends_with(kSuffix) && !e.name.starts_with('.'))
+        names.push_back(e.name.substr(0, e.name.size() - kSuffix.size()));
+  }
+  std::size_t live = 0;
+  std::string report;
+  for (const std::string& name : names) {
+    const std::string path = join(dir, name + std::string(kSuffix));
+    const nlohmann::json status = read_status(path);
+    if (!status.is_object()) {
+      std::printf("unhealthy: %s is missing or unreadable\n", path.c_str());
+      return 1;
+    }
+    const std::string state = status.value("state", "");
+    if (instance.empty() && state == "stopped") continue;  // left cleanly: not part of it
+    if (const std::string problem = instance_problem(status, now); !problem.empty()) {
+      std::printf("unhealthy: instance %s: %s\n", name.c_str(), problem.c_str());
+      return 1;
+    }
+    ++live;
+    char line[128];
+    std::snprintf(line, sizeof line, "%s%s %s (heartbeat %.1f s ago)", report.empty() ? "" : ", ",
+                  name.c_str(), state.c_str(), now - status.value("updated_at_s", 0.0));
+    report += line;
+  }
+  if (live == 0) {
+    std::printf("unhealthy: no instance is running on %s\n", spool.c_str());
     return 1;
   }
-  if (status.contains("conditions") && status["conditions"].value("disk_low", false)) {
-    std::printf("unhealthy: disk low (%s)\n", status["conditions"].dump().c_str());
-    return 1;
-  }
-  std::printf("healthy: instance %s %s, heartbeat %.1f s ago, spool %s\n",
-              status.value("instance", "?").c_str(), state.c_str(), age,
-              status.value("spool", nlohmann::json::object()).dump().c_str());
+  std::printf("healthy: %s\n", report.c_str());
   return 0;
 }
 

@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/service/spool.h"
 
+#include <array>
 #include <charconv>
 
 #include "bluenoise/service/crash_point.h"
+#include "bluenoise/service/sha256.h"
 
 namespace bluenoise::service {
 namespace {
@@ -36,10 +38,23 @@ std::size_t count_files(FileSystem& fs, const std::string& dir) {
 
 Spool::Spool(FileSystem& fs, std::string root) : fs_(fs), root_(std::move(root)) {}
 
+constexpr std::array<const char*, 10> kLayout = {"inbox",     "claimed", "work",     "deferred",
+                                                 "done",      "failed",  "rejected", "results",
+                                                 "instances", "outputs"};
+
 void Spool::create_layout() {
-  for (const char* sub : {"inbox", "claimed", "work", "deferred", "done", "failed", "rejected",
-                          "results", "instances"})
-    fs_.make_dirs(join(root_, sub));
+  for (const char* sub : kLayout) fs_.make_dirs(join(root_, sub));
+}
+
+std::vector<std::string> Spool::missing_folders() {
+  std::vector<std::string> missing;
+  for (const char* sub : kLayout)
+    if (fs_.kind(join(root_, sub)) != EntryKind::Directory) missing.emplace_back(sub);
+  return missing;
+}
+
+std::string Spool::instance_status_file(std::string_view instance) const {
+  return join(instances(), std::string(instance) + ".status.json");
 }
 
 std::string Spool::claimed(std::string_view instance) const {
@@ -75,8 +90,37 @@ std::vector<InboxEntry> Spool::scan_inbox() {
   return entries;
 }
 
-bool Spool::claim(std::string_view instance, std::string_view name) {
-  return fs_.rename(join(inbox(), name), join(claimed(instance), name), false);
+bool Spool::claim(std::string_view instance, std::string_view name, std::string_view as) {
+  return fs_.rename(join(inbox(), name), join(claimed(instance), as), true);
+}
+
+bool Spool::defer_from_inbox(std::string_view name, double due) {
+  const std::string from = join(inbox(), name);
+  fs_.set_mtime(from, due);
+  return fs_.rename(from, join(deferred(), name), true);
+}
+
+std::vector<std::string> Spool::other_claimants(std::string_view instance, std::string_view name) {
+  std::vector<std::string> owners;
+  for (const DirEntry& e : fs_.list(join(root_, "claimed")))
+    if (e.kind == EntryKind::Directory && e.name != instance &&
+        fs_.kind(join(claimed(e.name), name)) != EntryKind::Missing)
+      owners.push_back(e.name);
+  return owners;
+}
+
+bool Spool::job_pending(std::string_view name) {
+  if (fs_.kind(join(inbox(), name)) != EntryKind::Missing) return true;
+  if (fs_.kind(join(deferred(), name)) != EntryKind::Missing) return true;
+  for (const DirEntry& e : fs_.list(join(root_, "claimed")))
+    if (e.kind == EntryKind::Directory &&
+        fs_.kind(join(claimed(e.name), name)) != EntryKind::Missing)
+      return true;
+  return false;
+}
+
+bool Spool::terminal_has(std::string_view status, std::string_view name) {
+  return fs_.kind(join(terminal(disposition_of_status(status)), name)) != EntryKind::Missing;
 }
 
 Spool::Attempts Spool::attempts(std::string_view name) {
@@ -132,9 +176,10 @@ std::optional<std::string> Spool::committed_status(std::string_view name) {
   return "failed";  // a committed result we cannot read still ends the job
 }
 
-void Spool::finish(std::string_view instance, std::string_view name, Disposition d) {
+void Spool::finish(std::string_view instance, std::string_view name, Disposition d,
+                   std::string_view as) {
   crash_point("before_job_move", name);
-  fs_.rename(join(claimed(instance), name), join(terminal(d), name), false);
+  fs_.rename(join(claimed(instance), name), join(terminal(d), as.empty() ? name : as), false);
 }
 
 void Spool::defer(std::string_view instance, std::string_view name, double due) {
@@ -172,6 +217,21 @@ nlohmann::json Spool::counts() {
           {"done", count_files(fs_, terminal(Disposition::Done))},
           {"failed", count_files(fs_, terminal(Disposition::Failed))},
           {"rejected", count_files(fs_, terminal(Disposition::Rejected))}};
+}
+
+std::string spool_name(std::string_view inbox_name) {
+  if (inbox_name.size() <= kMaxSpoolNameBytes) return std::string(inbox_name);
+  std::string name(inbox_name.substr(0, 150));
+  name.append("~").append(sha256_hex(inbox_name).substr(0, 16)).append(".json");
+  return name;
+}
+
+std::string duplicate_name(std::string_view name, std::string_view bytes) {
+  std::string_view id = name;
+  if (id.ends_with(".json")) id.remove_suffix(5);
+  std::string out(id);
+  out.append(".dup-").append(sha256_hex(bytes).substr(0, 12)).append(".json");
+  return out;
 }
 
 Disposition disposition_of_status(std::string_view status) {

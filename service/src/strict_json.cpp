@@ -196,6 +196,8 @@ std::string describe_value(const nlohmann::json& value) {
   if (value.is_object()) return "an object";
   if (value.is_array()) return "an array";
   if (value.is_binary()) return "binary data";
+  // Floating-point numbers in their shortest form (1e+12, 1e-09), not dump()'s fixed digits.
+  if (value.is_number_float()) return fmt::format("{}", value.get<double>());
   return truncated(value.dump(-1, ' ', false, json::error_handler_t::replace), kMaxShown);
 }
 
@@ -208,6 +210,11 @@ nlohmann::json parse_strict_json(std::string_view text, std::string_view source,
                                              std::to_string(limits.max_bytes) + " bytes");
   }
   if (only_whitespace(text)) throw JobError(FailureKind::NotAJob, prefix + "is empty");
+  // The parser takes a NUL byte for the end of the input, so "{...}\0garbage" would pass; JSON
+  // text never holds a raw NUL (strings escape it as \u0000).
+  if (const std::size_t nul = text.find('\0'); nul != std::string_view::npos)
+    throw JobError(FailureKind::NotAJob,
+                   prefix + "not valid JSON (a NUL byte at byte " + std::to_string(nul) + ")");
 
   json root;
   StrictDomBuilder builder(root, limits.max_depth);

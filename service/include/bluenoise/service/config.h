@@ -29,9 +29,12 @@ struct ServiceConfig {
   double backoff_initial_s = 5.0;        ///< deferred job: initial * 2^(deferrals-1), capped
   double backoff_max_s = 300.0;
   std::uint64_t max_input_bytes = 2ull << 30;  ///< mesh file size limit
-  JobLimits job;                               ///< job file limits, N range, timeouts
-  std::string metrics_file;                    ///< Prometheus textfile; "" = off
-  std::string instance_id;                     ///< "" = <host>-<pid>-<random>
+  /// Jobs whose estimated peak memory (estimate_memory_bytes, job_runner.h) is above this are
+  /// refused before they start (bad_job); 0 = default_max_memory_bytes().
+  std::uint64_t max_memory_bytes = 0;
+  JobLimits job;             ///< job file limits, N range, timeouts
+  std::string metrics_file;  ///< Prometheus textfile; "" = off
+  std::string instance_id;   ///< "" = <host>-<pid>-<random>
 };
 
 /// Applies a configuration JSON document (a complete or partial service.json) over `config`.

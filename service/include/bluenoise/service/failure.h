@@ -12,8 +12,9 @@ namespace bluenoise::service {
 
 enum class FailureKind {
   NotAJob,  ///< not a JSON object at all (empty, binary, truncated, too big, too deep) -> rejected/
-  BadJob,   ///< JSON, but the schema or a path rule is broken -> failed/, 65
-  BadMesh,  ///< the mesh is corrupt or has nothing to sample -> failed/, 65
+  DuplicateJob,        ///< a job id whose result is already committed, submitted again -> rejected/
+  BadJob,              ///< JSON, but the schema or a path rule is broken -> failed/, 65
+  BadMesh,             ///< the mesh is corrupt or has nothing to sample -> failed/, 65
   InputMissing,        ///< the mesh does not exist -> failed/, 66
   CannotCreateOutput,  ///< output directory or file cannot be created -> failed/, 73
   Io,                  ///< read/write error -> deferred/, 74, retryable

@@ -8,9 +8,13 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
+
+#include "bluenoise/errors.h"
 
 namespace bluenoise::service {
 
@@ -20,6 +24,41 @@ enum class EntryKind { Missing, Regular, Directory, Symlink, Other };
 struct DirEntry {
   std::string name;
   EntryKind kind = EntryKind::Other;
+};
+
+/// Why a path below a root could not be resolved (BeneathError::problem).
+enum class BeneathProblem {
+  Missing,       ///< a component does not exist
+  Symlink,       ///< a component is a symbolic link (never followed)
+  NotDirectory,  ///< a middle component is not a directory
+  NotRegular,    ///< the last component exists and is not a regular file
+  Escape,        ///< an empty, "." or ".." component
+};
+
+/// Thrown by the *_beneath operations for a path that cannot be resolved below its root without
+/// leaving it; `component` is the offending part of the relative path. Other failures (I/O, disk
+/// full) throw bluenoise::Error as everywhere else.
+class BeneathError : public Error {
+ public:
+  BeneathError(BeneathProblem problem, std::string component, const std::string& message)
+      : Error(
+            problem == BeneathProblem::Missing ? ErrorCode::InputMissing : ErrorCode::InvalidInput,
+            message),
+        problem_(problem),
+        component_(std::move(component)) {}
+  [[nodiscard]] BeneathProblem problem() const { return problem_; }
+  [[nodiscard]] const std::string& component() const { return component_; }
+
+ private:
+  BeneathProblem problem_;
+  std::string component_;
+};
+
+/// Which file a path named (st_dev, st_ino): equal identities are the same file, hard links too.
+struct FileIdentity {
+  std::uint64_t device = 0;
+  std::uint64_t inode = 0;
+  friend bool operator==(const FileIdentity&, const FileIdentity&) = default;
 };
 
 /// An exclusive advisory lock; released when destroyed.
@@ -68,6 +107,32 @@ class FileSystem {
 
   /// Bytes available to an unprivileged user on the file system holding `dir`.
   [[nodiscard]] virtual std::uint64_t free_bytes(const std::string& dir) = 0;
+
+  // --- Paths confined below a root (job inputs and outputs) ----------------------------------
+  // `relative` is split at '/'; every component is resolved from the descriptor of the one
+  // before it and never followed if it is a symbolic link, so a folder swapped for a link while
+  // the operation runs cannot lead it out of `root` (the root itself may be reached through
+  // links: it is configuration). Problems with the path throw BeneathError. The defaults here
+  // check each component with kind() and then use the plain operations, which is exact for a
+  // file system nobody else changes meanwhile (the tests' MemoryFileSystem); PosixFileSystem
+  // overrides them with openat(O_NOFOLLOW) walks.
+
+  /// read() of root/relative; `identity`, when given, receives the file's identity.
+  [[nodiscard]] virtual std::string read_beneath(const std::string& root,
+                                                 const std::string& relative, std::size_t max_bytes,
+                                                 FileIdentity* identity);
+  /// write_atomic(root/relative, bytes, no_replace = false), creating missing folders; the temp
+  /// file is created, fsynced and renamed inside the resolved folder. A symlink or a
+  /// non-regular file at the destination is refused.
+  virtual void write_beneath(const std::string& root, const std::string& relative,
+                             std::string_view bytes);
+  /// Removes the file root/relative if it is there (a missing file or folder is fine).
+  virtual void remove_beneath(const std::string& root, const std::string& relative);
+  /// Removes the temp files write_beneath() of root/relative may have left (a crashed worker).
+  virtual void remove_temps_beneath(const std::string& root, const std::string& relative);
+  /// The identity of root/relative; nullopt if it (or a folder on the way) does not exist.
+  [[nodiscard]] virtual std::optional<FileIdentity> identity_beneath(const std::string& root,
+                                                                     const std::string& relative);
 };
 
 /// The real thing: POSIX calls, O_NOFOLLOW, fsync, flock, renameat2(RENAME_NOREPLACE) or link.
@@ -85,7 +150,19 @@ class PosixFileSystem final : public FileSystem {
   void set_mtime(const std::string& path, double seconds) override;
   std::unique_ptr<FileLock> try_lock(const std::string& path) override;
   std::uint64_t free_bytes(const std::string& dir) override;
+  std::string read_beneath(const std::string& root, const std::string& relative,
+                           std::size_t max_bytes, FileIdentity* identity) override;
+  void write_beneath(const std::string& root, const std::string& relative,
+                     std::string_view bytes) override;
+  void remove_beneath(const std::string& root, const std::string& relative) override;
+  void remove_temps_beneath(const std::string& root, const std::string& relative) override;
+  std::optional<FileIdentity> identity_beneath(const std::string& root,
+                                               const std::string& relative) override;
 };
+
+/// The name prefix of write_atomic()'s temp files for a destination named `base`: "." + base
+/// (cut to 200 bytes so that the temp name stays under NAME_MAX) + ".tmp-".
+[[nodiscard]] std::string temp_file_prefix(std::string_view base);
 
 /// "a/b" + "c" -> "a/b/c" (no normalisation).
 [[nodiscard]] std::string join(std::string_view a, std::string_view b);

@@ -9,8 +9,10 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "bluenoise/errors.h"
+#include "bluenoise/pipeline.h"
 #include "bluenoise/service/config.h"
 #include "bluenoise/service/failure.h"
 #include "bluenoise/service/file_system.h"
@@ -36,7 +38,32 @@ struct JobContext {
   std::string spool_root;
   /// Called for each pipeline stage with its duration (the service logs it).
   std::function<void(std::string_view stage, double ms)> on_stage;
+  /// Called once the job is valid and its input read, before any work: claims the job's output
+  /// paths for it, throwing JobError(BadJob) if another job owns one (the scheduler keeps the
+  /// owners in the spool). Empty: not checked (run-one).
+  std::function<void(const std::string& job_name, const std::vector<std::string>& outputs)>
+      reserve_outputs = {};
 };
+
+/// Memory a run of `options` on `mesh` needs at its peak, estimated before any work from the
+/// size M_sub will have: with `subdivision = auto` its edges are at most h_sub =
+/// options.auto_edge_fraction * R_min, so it has about kSubVerticesPerArea * area / h_sub^2
+/// vertices (3.0 and 3.7 measured on a cube at N = 2e5 and 2e4: midpoint splits halve edges, so
+/// the count jumps by 4x steps); uniform levels multiply the input's vertices by 4 per level.
+/// Each M_sub vertex costs about kBytesPerSubVertex at the peak (mesh, adjacency, tensors,
+/// geodesic fronts; 384 and 396 B measured with the same runs, peak RSS / vertices).
+inline constexpr double kSubVerticesPerArea = 4.0;
+inline constexpr double kBytesPerSubVertex = 400.0;
+[[nodiscard]] double estimate_memory_bytes(const TriangleMesh& mesh,
+                                           const PipelineOptions& options);
+/// The default of max_memory_bytes: half of the machine's memory (or of the cgroup's limit,
+/// when it is lower).
+[[nodiscard]] std::uint64_t default_max_memory_bytes();
+/// Throws Error(Usage) naming `label`, the limit and the estimate when the estimate is above
+/// `limit` (0: default_max_memory_bytes()). Every front end (serve, run-one, sample) calls it
+/// after reading the mesh and before sampling it.
+void check_memory_limit(const TriangleMesh& mesh, const PipelineOptions& options,
+                        std::uint64_t limit, const std::string& label);
 
 /// A result or status document as written to disk: indented, newline-terminated, with any
 /// invalid UTF-8 (from a file name or an input's bytes in a message) replaced, so that writing
@@ -67,16 +94,5 @@ struct JobRun {
 [[nodiscard]] nlohmann::json failure_result(const std::string& job_id, const JobFailure& failure,
                                             int attempt, const WorkerInfo& worker,
                                             const JobTimes& times, double now);
-
-/// Resolves a job path inside `root`: every existing component below the root must be a plain
-/// directory (the last one a regular file for inputs); symlinks are refused. Throws
-/// JobError(BadJob) for a symlink, InputMissing for a missing input.
-/// `label` starts the messages ("part-42.json: input.mesh").
-[[nodiscard]] std::string resolve_input(FileSystem& fs, const std::string& root,
-                                        const std::string& relative, const std::string& label);
-/// The same for an output: creates the missing parent folders; refuses symlinks and an
-/// existing non-regular file at the destination.
-[[nodiscard]] std::string prepare_output(FileSystem& fs, const std::string& root,
-                                         const std::string& relative, const std::string& label);
 
 }  // namespace bluenoise::service

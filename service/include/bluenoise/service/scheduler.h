@@ -9,6 +9,7 @@
 // owner thread calls the rest.
 #pragma once
 
+#include <atomic>
 #include <deque>
 #include <map>
 #include <memory>
@@ -98,11 +99,30 @@ class Scheduler {
 
   [[nodiscard]] SchedulerCounters counters() const;
 
+  /// Recreates spool folders deleted while serving; true if some were missing and are back.
+  /// Logs spool_folder_recreated, or spool_folder_missing (and the status reports the spool as
+  /// not ok, which healthcheck treats as unhealthy) when they cannot be recreated.
+  bool repair_layout();
+  /// True once after repair_layout() recreated the inbox (the server re-arms its watch).
+  bool take_inbox_recreated();
+
  private:
   void settle_without_running(const std::string& name, const JobFailure& failure, int attempt,
                               const JobTimes& times);
   void commit_terminal(const std::string& name, const JobRun& run);
   void roll_forward(const std::string& instance, const std::string& name);
+  /// Rejects claimed/<owner>/name, a resubmission of a committed job, as duplicate_job under
+  /// duplicate_name() (spool.h), keeping the original's job file and result.
+  /// Claims the job's output paths in outputs/ (spool.h); throws JobError(BadJob) when another
+  /// job that succeeded, or still waits or runs, owns one.
+  void reserve_outputs(const std::string& name, const std::vector<std::string>& outputs);
+  /// Drops the output claims of a job that did not succeed.
+  void release_outputs(const std::string& name);
+  void reject_duplicate(const std::string& owner, const std::string& name,
+                        const std::string& status);
+  /// A job resubmitted while it runs (here or in another live instance) waits in deferred/.
+  void defer_resubmission(const std::string& name, const char* where);
+  void note_resubmission_deferred(const std::string& name, const char* where);
   void sweep_temp_files();
   /// Gives back a claim whose bookkeeping the spool refused (`step` failed with `error`):
   /// defers it without counting the attempt and pauses claiming for backoff_initial_s.
@@ -141,7 +161,10 @@ class Scheduler {
   // Claims that could not be handed back (a full or failing spool): job file name -> attempt
   // folder to drop (0: none). retry_stranded() tries again from maintain().
   std::map<std::string, int> stranded_;
-  double claims_paused_until_ = 0.0;  // after a spool failure, claiming waits a backoff
+  double claims_paused_until_ = 0.0;
+  std::atomic<bool> spool_ok_{true};
+  std::map<std::string, std::vector<std::string>> reserved_;  // job -> its outputs/ records
+  std::atomic<bool> inbox_recreated_{false};  // after a spool failure, claiming waits a backoff
   std::map<std::string, std::pair<double, std::size_t>, std::less<>> stage_totals_;
 };
 

@@ -27,9 +27,13 @@ struct ServeOptions {
 /// allow_root).
 [[nodiscard]] int serve(const ServeOptions& options);
 
-/// `bluenoise healthcheck`: 0 if status.json says an instance is running, its heartbeat is
-/// fresh (3 heartbeat intervals, at least 10 s) and the disk is not low; 1 otherwise. Prints
-/// one line saying why.
-[[nodiscard]] int healthcheck(const std::string& spool);
+/// `bluenoise healthcheck`. Every instance writes its own instances/<id>.status.json. With
+/// `instance` set, that instance is checked alone; otherwise every instance whose file does not
+/// say "stopped" (a clean exit) is, and at least one must be running. An instance is healthy
+/// when its state is running or draining, its heartbeat is fresh (3 heartbeat intervals, at
+/// least 10 s: a SIGSTOPped or hung instance goes stale), the disk is not low and its spool
+/// folders are there. A dead instance's file is removed by the instance that recovers its
+/// claims. Returns 0 if healthy, 1 otherwise; prints one line saying why.
+[[nodiscard]] int healthcheck(const std::string& spool, const std::string& instance = "");
 
 }  // namespace bluenoise::service
