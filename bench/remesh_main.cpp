@@ -15,6 +15,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 
 #include "bench_main.h"
 #include "bluenoise/errors.h"
@@ -45,6 +46,8 @@ int run(int argc, char** argv) {
                      "TriangulationOptions::max_flip_dihedral_deg");
   int relax = 0;
   sample->add_option("--relax", relax, "TriangulationOptions::relax_iterations");
+  bool add_vertices = bluenoise::TriangulationOptions{}.add_vertices;
+  sample->add_option("--add-vertices", add_vertices, "TriangulationOptions::add_vertices (0/1)");
   auto* measure = app.add_subcommand("measure", "measure REMESH against INPUT");
   measure->add_option("input", input)->required();
   measure->add_option("remesh", remesh_path)->required();
@@ -62,11 +65,16 @@ int run(int argc, char** argv) {
     options.triangulate = true;
     options.triangulation.max_flip_dihedral_deg = flip_dihedral;
     options.triangulation.relax_iterations = relax;
+    options.triangulation.add_vertices = add_vertices;
+    options.on_stage = [](std::string_view stage, double ms) {
+      std::cerr << "bluenoise-remesh: " << stage << " " << ms << " ms\n" << std::flush;
+    };
     const auto r = bluenoise::sample_file(input, options);
     const auto& t = r.report.timings;
     j = bluenoise::remesh_quality_to_json(*r.report.remesh);
     j["mode"] = "ours";
     j["samples"] = r.samples.size();
+    j["input_triangles"] = r.report.input_triangles;
     j["subdivided_vertices"] = r.report.subdivided_vertices;
     j["ms"] = {{"subdivide", t.subdivide},
                {"classify", t.classify},

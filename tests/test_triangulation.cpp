@@ -88,16 +88,21 @@ void expect_guarantees(const TriangleMesh& input, const PipelineResult& r) {
   ASSERT_TRUE(r.remesh.has_value());
   ASSERT_TRUE(r.report.remesh.has_value());
   const TriangleMesh& out = *r.remesh;
-  EXPECT_EQ(out.positions.size(), r.samples.size());
+  ASSERT_TRUE(r.report.triangulation.has_value());
+  // The samples, then the vertices the remesh added (each at an M_sub vertex, radius 0).
+  EXPECT_EQ(out.positions.size(), r.samples.size() + r.report.triangulation->added_vertices);
   const bool relaxed = r.report.options.triangulation.relax_iterations > 0;
-  for (std::size_t i = 0; i < out.positions.size(); ++i) {
+  for (std::size_t i = 0; i < r.samples.size(); ++i) {
     // Relaxation moves only smooth samples; otherwise vertex i is sample i.
     if (relaxed && r.samples.classes[i] == VertexClass::Smooth) continue;
     ASSERT_EQ(out.positions[i], r.samples.positions[i]) << "vertex " << i << " is not sample " << i;
   }
   ASSERT_EQ(r.remesh_vertices.size(), out.positions.size());
   EXPECT_EQ(r.remesh_vertices.positions, out.positions);
-  EXPECT_EQ(r.remesh_vertices.classes, r.samples.classes);
+  for (std::size_t i = 0; i < r.samples.size(); ++i)
+    ASSERT_EQ(r.remesh_vertices.classes[i], r.samples.classes[i]);
+  for (std::size_t i = r.samples.size(); i < out.positions.size(); ++i)
+    EXPECT_EQ(r.remesh_vertices.radii[i], 0.0) << "added vertex " << i;
   EXPECT_EQ(independent_check(out), "");
   const TopologyStats a = topology_stats(input), b = topology_stats(out);
   EXPECT_EQ(b.nonmanifold_edges, 0u);
@@ -210,18 +215,81 @@ TEST(Triangulation, StageIsTimedAndReported) {
   EXPECT_EQ(none.report.timings.triangulate, 0.0);
 }
 
-TEST(Triangulation, FarTooFewSamplesFailWithTheNeededCount) {
+TEST(Triangulation, TooFewSamplesForTheHandlesGainVerticesAndKeepTheGenus) {
+  // ~20 samples on a genus-5 plate: cells wrap around the holes; the remesh splits them.
   const TriangleMesh plate = make_shape("plate5");
+  PipelineOptions off = remesh_options(20);
+  off.triangulation.add_vertices = false;
+  EXPECT_THROW(static_cast<void>(sample_mesh(plate, off)), Error)
+      << "without added vertices ~20 samples should not close around 5 holes";
+  const PipelineResult r = sample_mesh(plate, remesh_options(20));
+  ASSERT_TRUE(r.remesh.has_value() && r.report.triangulation.has_value());
+  EXPECT_GT(r.report.triangulation->added_vertices, 0u);
+  EXPECT_EQ(r.remesh->positions.size(), r.samples.size() + r.report.triangulation->added_vertices);
+  for (std::size_t i = 0; i < r.samples.size(); ++i)
+    ASSERT_EQ(r.remesh->positions[i], r.samples.positions[i]);
+  EXPECT_EQ(independent_check(*r.remesh), "");
+  const TopologyStats t = topology_stats(*r.remesh);
+  EXPECT_EQ(t.genus, 5);
+  EXPECT_EQ(t.boundary_loops, 0u);
+  EXPECT_EQ(t.nonmanifold_edges, 0u);
+  EXPECT_GT(signed_volume(*r.remesh), 0.0);
+}
+
+TEST(Triangulation, FarTooFewSamplesFailOnceWithAnEstimateAndNoResampling) {
+  const TriangleMesh plate = make_shape("plate5");
+  PipelineOptions options = remesh_options(6);
+  options.triangulation.max_insertion_rounds = 0;  // what a hopeless count looks like
+  int sampled = 0;
+  options.on_stage = [&](std::string_view stage, double) { sampled += stage == "sample"; };
   try {
-    static_cast<void>(sample_mesh(plate, remesh_options(6)));
-    FAIL() << "a genus-5 plate cannot be triangulated with ~6 samples";
+    static_cast<void>(sample_mesh(plate, options));
+    FAIL() << "a genus-5 plate cannot be triangulated with ~6 samples and no added vertices";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::Usage);
     const std::string what = e.what();
-    EXPECT_NE(what.find("needs at least ~"), std::string::npos) << what;
+    EXPECT_NE(what.find("needs an estimated ~"), std::string::npos) << what;
     EXPECT_NE(what.find("genus 5"), std::string::npos) << what;
-    EXPECT_NE(what.find("got 6"), std::string::npos) << what;
+    EXPECT_NE(what.find("raise -n"), std::string::npos) << what;
   }
+  EXPECT_EQ(sampled, 1) << "the pipeline must not sample again to find a count";
+}
+
+/// A flat square grid (k x k cells of side 1/k) with the triangles whose centroid lies within
+/// `hole` of the centre removed: two boundary loops, the inner one small.
+TriangleMesh square_with_small_hole(int k, double hole) {
+  TriangleMesh m;
+  for (int j = 0; j <= k; ++j)
+    for (int i = 0; i <= k; ++i) m.positions.emplace_back(double(i) / k, double(j) / k, 0.0);
+  const auto at = [&](int i, int j) { return static_cast<Index>(j * (k + 1) + i); };
+  const Vec3 centre(0.5, 0.5, 0.0);
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < k; ++i)
+      for (const Triangle& t : {Triangle{at(i, j), at(i + 1, j), at(i + 1, j + 1)},
+                                Triangle{at(i, j), at(i + 1, j + 1), at(i, j + 1)}}) {
+        const Vec3 c = (m.positions[t[0]] + m.positions[t[1]] + m.positions[t[2]]) / 3.0;
+        if ((c - centre).norm() > hole) m.triangles.push_back(t);
+      }
+  return m;
+}
+
+TEST(Triangulation, ASmallBoundaryLoopGetsAtLeastThreeVertices) {
+  const TriangleMesh input = repair_mesh(square_with_small_hole(60, 0.02), "square", {}).mesh;
+  ASSERT_EQ(topology_stats(input).boundary_loops, 2u);
+  // 60 samples: spacing about 0.15, so the sampler puts at most one on the 0.1-long hole.
+  const PipelineResult r = sample_mesh(input, remesh_options(60, 3));
+  expect_guarantees(input, r);
+  // Independently: output boundary vertices within 0.05 of the centre (on the hole's loop).
+  const TriangleMesh& out = *r.remesh;
+  std::map<std::pair<Index, Index>, int> undirected;
+  for (const auto& t : out.triangles)
+    for (int i = 0; i < 3; ++i) ++undirected[std::minmax(t[i], t[(i + 1) % 3])];
+  std::set<Index> on_hole;
+  for (const auto& [e, count] : undirected)
+    if (count == 1)
+      for (Index v : {e.first, e.second})
+        if ((out.positions[v] - Vec3(0.5, 0.5, 0.0)).norm() < 0.05) on_hole.insert(v);
+  EXPECT_GE(on_hole.size(), 3u);
 }
 
 PipelineOptions relaxed_options(std::size_t n, int iterations) {
@@ -432,21 +500,14 @@ TEST(Relaxation, FandiskAtThousandKeepsItsCreasesAndImprovesTheTriangles) {
   EXPECT_LE(q.hausdorff_percent, q0.hausdorff_percent * 1.1);
 }
 
-TEST(Triangulation, BeetleWithTwentyOneHolesFailsWithAReasonInsteadOfHanging) {
+TEST(Triangulation, BeetleWithTwentyOneHolesRemeshesAtTwoThousand) {
   BLUENOISE_REQUIRE_SHARED_MESHES();
-  // Its dual has edges shared by two cells twice over, next to each other; unzipping one
-  // changed a triangle another still listed, and the lookup of its vertex looped for ever.
-  PipelineOptions options = remesh_options(1000, 0);
-  options.find_needed_count = false;  // the search for the count that works takes a minute
-  try {
-    static_cast<void>(sample_file(shared_mesh("beetle.obj"), options));
-    FAIL() << "BEETLE at N = 1000 is expected to be too few samples for its 21 holes";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::Usage) << e.what();
-    const std::string what = e.what();
-    EXPECT_NE(what.find("the triangulation of the"), std::string::npos) << what;
-    EXPECT_EQ(what.find("needs"), std::string::npos) << "no search asked for: " << what;
-  }
+  // Its small holes and thin parts got cells that could not close at 8N; the added vertices
+  // close them at the user's N.
+  const auto path = shared_mesh("beetle.obj");
+  const TriangleMesh input = repair_mesh(read_mesh(path).mesh, "beetle.obj", {}).mesh;
+  const PipelineResult r = sample_file(path, remesh_options(2000, 0));
+  expect_guarantees(input, r);
 }
 
 TEST(Triangulation, FandiskAtThousandKeepsItsCreases) {

@@ -34,32 +34,25 @@ void finish_stage(const PipelineOptions& options, std::string_view stage, double
 
 PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& requested);
 
-/// The triangulation failed at the requested N: finds the smallest of 2N, 4N, 8N at which
-/// it works (sampling again from scratch, without stage callbacks) and throws Error(Usage)
-/// naming it, or saying that even 8N was not enough.
-[[noreturn]] void fail_with_needed_count(const TriangleMesh& mesh, const PipelineOptions& options,
-                                         const TriangulationError& failure) {
-  const std::size_t n = options.sampling.target_samples;
-  const long genus = topology_stats(mesh).genus;
-  std::string needed;
-  for (std::size_t k = 2; k <= 8 && needed.empty(); k *= 2) {
-    PipelineOptions retry = options;
-    retry.on_stage = nullptr;
-    retry.sampling.target_samples = k * n;
-    try {
-      static_cast<void>(run_pipeline(mesh, retry));
-      needed = "at least ~" + std::to_string(k * n);
-    } catch (const TriangulationError&) {
-      // not enough either: try twice as many
-    } catch (const Error&) {
-      break;  // e.g. M_sub would be too large
-    }
+/// The remesh's vertex properties: the samples, then the vertices the triangulation added (at
+/// their M_sub vertex, with the remesh's normal there, their vertex class and radius 0, which
+/// marks them as not samples), with the positions and normals of vertices the relaxation moved.
+SampleSet remesh_vertex_set(const SampleSet& samples, const TriangulationResult& remesh,
+                            const TriangleMesh& sub, const Classification& classification) {
+  SampleSet v = samples;
+  const std::vector<Vec3> normals = vertex_normals(remesh.mesh);
+  for (const Index a : remesh.added_vertices) {
+    v.positions.push_back(sub.positions[a]);
+    v.normals.push_back(Vec3::Zero());
+    v.classes.push_back(classification.classes[a]);
+    v.radii.push_back(0.0);
   }
-  if (needed.empty()) needed = "more than " + std::to_string(8 * n);
-  throw Error(ErrorCode::Usage, std::string(failure.what()) + "; the triangulation needs " +
-                                    needed + " samples for this mesh (genus " +
-                                    std::to_string(genus) + "), got " + std::to_string(n) +
-                                    ": raise -n");
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (i >= samples.size() || remesh.mesh.positions[i] != v.positions[i]) {
+      v.positions[i] = remesh.mesh.positions[i];
+      v.normals[i] = normals[i];
+    }
+  return v;
 }
 
 }  // namespace
@@ -68,8 +61,8 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& opti
   try {
     return run_pipeline(mesh, options);
   } catch (const TriangulationError& failure) {
-    if (!options.find_needed_count) throw Error(ErrorCode::Usage, failure.what());
-    fail_with_needed_count(mesh, options, failure);
+    // No search: the triangulation's message already names the count it estimates.
+    throw Error(ErrorCode::Usage, failure.what());
   }
 }
 
@@ -159,6 +152,7 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
     TriangulationOptions tri_options = options.triangulation;
     tri_options.cancel = options.sampling.cancel;
     tri_options.relax_surface = &mesh;  // M_sub's surface, with fewer triangles
+    if (!(tri_options.max_boundary_gap > 0.0)) tri_options.max_boundary_gap = 4.0 * sampled.r_min;
     TriangulationResult remesh =
         triangulate_samples(sub.mesh, adjacency, sampled.vertices, classification, tri_options);
     report.timings.triangulate = clock.lap();
@@ -166,16 +160,7 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
     report.remesh = measure_remesh(mesh, remesh.mesh, options.remesh_measure);
     report.remesh_measure_ms = clock.lap();
     report.triangulation = remesh.stats;
-    result.remesh_vertices = sampled.samples;
-    if (remesh.stats.relaxed_vertices > 0) {
-      const std::vector<Vec3> normals = vertex_normals(remesh.mesh);
-      SampleSet& v = result.remesh_vertices;
-      for (std::size_t i = 0; i < v.size(); ++i)
-        if (remesh.mesh.positions[i] != v.positions[i]) {
-          v.positions[i] = remesh.mesh.positions[i];
-          v.normals[i] = normals[i];
-        }
-    }
+    result.remesh_vertices = remesh_vertex_set(sampled.samples, remesh, sub.mesh, classification);
     result.remesh = std::move(remesh.mesh);
   }
   result.samples = std::move(sampled.samples);

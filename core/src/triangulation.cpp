@@ -218,7 +218,8 @@ double mean_edge_length(const TriangleMesh& sub) {
 /// Nearest-sample label of every vertex (kNoLabel where no sample is reachable). Feature-graph
 /// vertices are labelled along the graph first and keep that label.
 std::vector<Index> label_vertices(const TriangleMesh& sub, const VertexAdjacency& adjacency,
-                                  const FeatureGraph& graph, const std::vector<Index>& samples) {
+                                  const FeatureGraph& graph, const std::vector<Index>& samples,
+                                  std::vector<double>* distance = nullptr) {
   const std::size_t n = sub.positions.size();
   const double width = 0.5 * mean_edge_length(sub);
   std::vector<double> dist(n, kInf);
@@ -246,6 +247,7 @@ std::vector<Index> label_vertices(const TriangleMesh& sub, const VertexAdjacency
   sweep(sub.positions, dist, label, frozen, width, [&](Index u, auto&& visit) {
     for (Index w : adjacency.neighbors(u)) visit(w);
   });
+  if (distance != nullptr) *distance = std::move(dist);
   return label;
 }
 
@@ -544,8 +546,14 @@ struct Defects {
   std::size_t nonmanifold_vertices = 0;
 };
 
-Defects find_defects(const TriangleMesh& mesh) {
+/// Counts the defects of `mesh`; with `at`, also marks the vertices at a local defect (in no
+/// triangle, on an edge run twice the same way, or with faces that are not one fan).
+Defects find_defects(const TriangleMesh& mesh, std::vector<std::uint8_t>* at = nullptr) {
   Defects d;
+  if (at != nullptr) at->assign(mesh.positions.size(), 0);
+  const auto mark = [&](Index v) {
+    if (at != nullptr) (*at)[v] = 1;
+  };
   const auto& tris = mesh.triangles;
   const auto& p = mesh.positions;
   const std::size_t n = p.size();
@@ -566,6 +574,10 @@ Defects find_defects(const TriangleMesh& mesh) {
     if (count > 1 && a < b) ++d.inconsistent_edges;
     if (count > 1 && a > b && directed.find(directed_key(b, a)) == directed.end())
       ++d.inconsistent_edges;
+    if (count > 1) {
+      mark(a);
+      mark(b);
+    }
   }
   // Vertex-manifold: the faces around v are one fan (connected through edges (v, x)).
   const auto faces = vertex_faces(tris, n);
@@ -574,6 +586,7 @@ Defects find_defects(const TriangleMesh& mesh) {
     const auto& fv = faces[v];
     if (fv.empty()) {
       ++d.unreferenced;
+      mark(v);
       continue;
     }
     parent.resize(fv.size());
@@ -590,7 +603,10 @@ Defects find_defects(const TriangleMesh& mesh) {
       }
     std::size_t roots = 0;
     for (std::uint32_t i = 0; i < fv.size(); ++i) roots += find(i) == i ? 1 : 0;
-    if (roots > 1) ++d.nonmanifold_vertices;
+    if (roots > 1) {
+      ++d.nonmanifold_vertices;
+      mark(v);
+    }
   }
   return d;
 }
@@ -876,61 +892,284 @@ void relax(TriangleMesh& mesh, const TriangleMesh& sub, const std::vector<Index>
 }
 
 // ---------------------------------------------------------------------------------------------
+// Topology-aware vertices: where the samples' dual cannot close, the remesh adds vertices
+
+/// Connected piece of every M_sub vertex, numbered in order of their smallest vertex.
+std::vector<Index> vertex_pieces(const TriangleMesh& sub, std::size_t& count) {
+  const std::size_t n = sub.positions.size();
+  std::vector<Index> parent(n);
+  std::iota(parent.begin(), parent.end(), Index{0});
+  for (const Triangle& t : sub.triangles) {
+    parent[find_root(parent, t[1])] = find_root(parent, t[0]);
+    parent[find_root(parent, t[2])] = find_root(parent, t[0]);
+  }
+  std::vector<Index> piece(n, kNoLabel);
+  count = 0;
+  for (Index v = 0; v < n; ++v) {
+    const Index r = find_root(parent, v);
+    if (piece[r] == kNoLabel) piece[r] = static_cast<Index>(count++);
+    piece[v] = piece[r];
+  }
+  return piece;
+}
+
+/// Adds `v` to the samples unless it is one already; returns whether it was added.
+bool add_vertex(Index v, std::vector<Index>& samples, std::vector<std::uint8_t>& is_sample) {
+  if (is_sample[v]) return false;
+  is_sample[v] = 1;
+  samples.push_back(v);
+  return true;
+}
+
+/// Every boundary loop of M_sub gets a vertex at least every `max_gap` along it (0: no bound)
+/// and at least three vertices, whatever its length: a loop with
+/// fewer gets, one at a time, the loop vertex farthest along the loop from those on it (the
+/// loop's smallest vertex first when it has none). Two cells cannot close a hole. Returns the
+/// number added.
+std::size_t add_boundary_loop_vertices(const FeatureGraph& graph, const std::vector<Vec3>& p,
+                                       double max_gap, std::vector<Index>& samples,
+                                       std::vector<std::uint8_t>& is_sample) {
+  const std::size_t n = p.size();
+  std::vector<std::array<Index, 2>> next(n, {kNoLabel, kNoLabel});
+  for (const auto& [a, b] : graph.boundary) {
+    (next[a][0] == kNoLabel ? next[a][0] : next[a][1]) = b;
+    (next[b][0] == kNoLabel ? next[b][0] : next[b][1]) = a;
+  }
+  std::vector<std::uint8_t> seen(n, 0);
+  std::size_t added = 0;
+  std::vector<Index> loop;
+  std::vector<double> arc;
+  for (Index start = 0; start < n; ++start) {
+    if (next[start][0] == kNoLabel || seen[start]) continue;
+    loop.clear();
+    Index prev = kNoLabel, cur = start;
+    while (cur != kNoLabel && !seen[cur]) {
+      seen[cur] = 1;
+      loop.push_back(cur);
+      const Index forward = next[cur][0] != prev ? next[cur][0] : next[cur][1];
+      prev = cur;
+      cur = forward;
+    }
+    arc.assign(loop.size() + 1, 0.0);
+    for (std::size_t i = 0; i < loop.size(); ++i)
+      arc[i + 1] = arc[i] + (p[loop[(i + 1) % loop.size()]] - p[loop[i]]).norm();
+    const double length = arc.back();
+    std::vector<std::size_t> on;
+    for (std::size_t i = 0; i < loop.size(); ++i)
+      if (is_sample[loop[i]]) on.push_back(i);
+    // Gaps along the loop longer than max_gap are split evenly (a boundary sampled like a
+    // crease: consecutive boundary vertices are joined by a boundary edge of the remesh).
+    if (max_gap > 0.0 && !on.empty()) {
+      std::vector<std::size_t> fill;
+      for (std::size_t k = 0; k < on.size(); ++k) {
+        const std::size_t i = on[k], j = on[(k + 1) % on.size()];
+        const double gap = on.size() == 1 ? length : std::fmod(arc[j] - arc[i] + length, length);
+        const auto parts = static_cast<std::size_t>(std::ceil(gap / max_gap));
+        std::size_t cursor = i;
+        for (std::size_t q = 1; q < parts; ++q) {
+          const double target = arc[i] + gap * static_cast<double>(q) / static_cast<double>(parts);
+          const auto along = [&](std::size_t c) {
+            return c >= i ? arc[c] : arc[c] + length;  // arc length past i, unwrapped
+          };
+          while (along((cursor + 1) % loop.size()) <= target && (cursor + 1) % loop.size() != j)
+            cursor = (cursor + 1) % loop.size();
+          fill.push_back(cursor);
+        }
+      }
+      for (std::size_t c : fill)
+        if (add_vertex(loop[c], samples, is_sample)) {
+          ++added;
+          on.push_back(c);
+        }
+    }
+    while (on.size() < 3 && on.size() < loop.size()) {
+      std::size_t best = 0;
+      double best_gap = -1.0;
+      for (std::size_t i = 0; i < loop.size() && !on.empty(); ++i) {
+        double gap = kInf;
+        for (std::size_t j : on) {
+          const double d = std::abs(arc[i] - arc[j]);
+          gap = std::min({gap, d, length - d});
+        }
+        if (gap > best_gap) {
+          best_gap = gap;
+          best = i;
+        }
+      }
+      on.push_back(best);
+      added += add_vertex(loop[best], samples, is_sample) ? 1 : 0;
+    }
+  }
+  return added;
+}
+
+/// The samples whose cell (the M_sub vertices labelled with it, with the edges and triangles
+/// among them) is not a disk: not connected, or of Euler characteristic V - E + F other than 1
+/// (an annulus around a handle, a thin part or a hole; a whole closed piece).
+std::vector<Index> cells_not_disks(const TriangleMesh& sub, const VertexAdjacency& adjacency,
+                                   const std::vector<Index>& label, std::size_t samples) {
+  const std::size_t n = sub.positions.size();
+  std::vector<long> chi(samples, 0);
+  std::vector<Index> parent(n);
+  std::iota(parent.begin(), parent.end(), Index{0});
+  for (Index v = 0; v < n; ++v) {
+    if (label[v] == kNoLabel) continue;
+    ++chi[label[v]];
+    for (Index w : adjacency.neighbors(v))
+      if (w > v && label[w] == label[v]) {
+        --chi[label[v]];
+        parent[find_root(parent, w)] = find_root(parent, v);
+      }
+  }
+  for (const Triangle& t : sub.triangles)
+    if (label[t[0]] != kNoLabel && label[t[0]] == label[t[1]] && label[t[0]] == label[t[2]])
+      ++chi[label[t[0]]];
+  std::vector<std::uint32_t> parts(samples, 0);
+  for (Index v = 0; v < n; ++v)
+    if (label[v] != kNoLabel && find_root(parent, v) == v) ++parts[label[v]];
+  std::vector<Index> bad;
+  for (Index i = 0; i < samples; ++i)
+    if (parts[i] != 1 || chi[i] != 1) bad.push_back(i);
+  return bad;
+}
+
+/// For each cell in `cells` (sorted), the vertex of that cell farthest from its sample; a cell
+/// of one vertex gives none. Ties go to the smaller vertex.
+std::vector<Index> farthest_in_cells(const std::vector<Index>& cells,
+                                     const std::vector<Index>& label,
+                                     const std::vector<double>& dist, std::size_t samples) {
+  std::vector<Index> best(samples, kNoLabel);
+  std::vector<std::uint8_t> wanted(samples, 0);
+  for (Index c : cells) wanted[c] = 1;
+  for (Index v = 0; v < label.size(); ++v) {
+    const Index c = label[v];
+    if (c == kNoLabel || !wanted[c] || !(dist[v] > 0.0)) continue;
+    if (best[c] == kNoLabel || dist[v] > dist[best[c]]) best[c] = v;
+  }
+  std::vector<Index> out;
+  for (Index c : cells)
+    if (best[c] != kNoLabel) out.push_back(best[c]);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
 // One attempt on one M_sub
 
 struct Attempt {
   TriangulationResult result;
   std::string failure;  // empty on success
+  TopologyStats reference;
+  std::size_t offenders = 0;  // cells at a defect or not disks in the last failed round
 };
 
-Attempt triangulate_once(const TriangleMesh& sub, const VertexAdjacency& adjacency,
-                         const std::vector<Index>& samples,
-                         const std::vector<std::uint8_t>& feature_vertex,
-                         const TriangulationOptions& options) {
-  Attempt attempt;
-  const double cos_feature = std::cos(options.feature_angle_deg * std::numbers::pi / 180.0);
-  FeatureGraph graph = build_feature_graph(sub, adjacency, feature_vertex, cos_feature);
-  const TopologyStats reference = reference_topology(sub, adjacency, graph);
-  std::vector<Index> label = label_vertices(sub, adjacency, graph, samples);
-  options.cancel.check();
-  if (std::find(label.begin(), label.end(), kNoLabel) != label.end()) {
-    attempt.failure = "a connected component of the mesh has no sample";
-    return attempt;
-  }
-  Dual dual = build_dual(sub, label, graph);
-  if (const auto cut = without_orphan_features(sub, adjacency, graph, label, dual, samples.size());
-      cut.edges.size() < graph.edges.size()) {
-    // A crease sample enclosed by one or two cells: label again with the crease cut there.
-    graph = cut;
-    label = label_vertices(sub, adjacency, graph, samples);
-    dual = build_dual(sub, label, graph);
-    ++attempt.result.stats.crease_cuts;
-  }
-  TriangulationResult& r = attempt.result;
-  r.stats.merged_duplicates = dual.merged;
-  r.mesh.positions.reserve(samples.size());
-  for (Index v : samples) r.mesh.positions.push_back(sub.positions[v]);
-  r.stats.flap_splits = split_flaps(dual.triangles, samples.size());
-  r.stats.pillows_removed = remove_pillows(dual.triangles);
-  r.stats.edges_unzipped = unzip_doubled_edges(dual.triangles, r.mesh.positions);
-  r.stats.orphans_inserted = insert_orphans(dual.triangles, r.mesh.positions, sub, label);
-  r.mesh.triangles = std::move(dual.triangles);
-  // Degenerate triangles are checked after the flips, which remove most of them.
-  attempt.failure = verify(r.mesh, reference, /*allow_degenerate=*/true);
-  if (!attempt.failure.empty()) return attempt;
-  if (options.improve) {
-    TriangleMesh flipped = r.mesh;
-    Flipper flipper(flipped, dual.feature_edges,
-                    std::cos(options.max_flip_dihedral_deg * std::numbers::pi / 180.0));
-    const std::size_t flips = flipper.run(options.cancel);
-    if (verify(flipped, reference).empty()) {  // a flip pass that broke a check is dropped
-      r.mesh = std::move(flipped);
-      r.stats.flips = flips;
-      dual.feature_edges = flipper.protected_edges();
+/// Component of the mesh with no sample: the smallest vertex of each (with triangles) whose
+/// vertices are unlabelled.
+std::vector<Index> unsampled_pieces(const VertexAdjacency& adjacency,
+                                    const std::vector<Index>& label,
+                                    const std::vector<Index>& piece, std::size_t pieces) {
+  std::vector<std::uint8_t> seeded(pieces, 0);
+  std::vector<Index> seeds;
+  for (Index v = 0; v < label.size(); ++v)
+    if (label[v] == kNoLabel && !adjacency.triangles(v).empty() && !seeded[piece[v]]) {
+      seeded[piece[v]] = 1;
+      seeds.push_back(v);
     }
+  return seeds;
+}
+
+/// The dual of `samples` on `sub` with the local repairs. When it fails a check and
+/// options.add_vertices is set, vertices are added (see triangulation.h) and the vertices
+/// labelled again, up to options.max_insertion_rounds times and `max_added` vertices in all;
+/// `samples` and `is_sample` grow by the vertices added (after the first `user_samples`).
+Attempt triangulate_once(const TriangleMesh& sub, const VertexAdjacency& adjacency,
+                         std::vector<Index>& samples, std::vector<std::uint8_t>& is_sample,
+                         const std::vector<std::uint8_t>& feature_vertex,
+                         const TriangulationOptions& options, bool add_vertices,
+                         std::size_t user_samples, std::size_t max_added) {
+  Attempt attempt;
+  TriangulationResult& r = attempt.result;
+  const double cos_feature = std::cos(options.feature_angle_deg * std::numbers::pi / 180.0);
+  const FeatureGraph full_graph = build_feature_graph(sub, adjacency, feature_vertex, cos_feature);
+  const TopologyStats& reference = attempt.reference =
+      reference_topology(sub, adjacency, full_graph);
+  if (add_vertices)
+    r.stats.boundary_vertices_added = add_boundary_loop_vertices(
+        full_graph, sub.positions, options.max_boundary_gap, samples, is_sample);
+  std::size_t pieces = 0;
+  const std::vector<Index> piece = vertex_pieces(sub, pieces);
+  Dual dual;
+  std::vector<double> dist;
+  for (int round = 0;; ++round) {
+    options.cancel.check();
+    FeatureGraph graph = full_graph;
+    std::vector<Index> label = label_vertices(sub, adjacency, graph, samples, &dist);
+    std::vector<Index> extra = unsampled_pieces(adjacency, label, piece, pieces);
+    attempt.failure = extra.empty() ? "" : "a connected component of the mesh has no sample";
+    if (extra.empty()) {
+      dual = build_dual(sub, label, graph);
+      r.stats.crease_cuts = 0;
+      if (const auto cut =
+              without_orphan_features(sub, adjacency, graph, label, dual, samples.size());
+          cut.edges.size() < graph.edges.size()) {
+        // A crease sample enclosed by one or two cells: label again with the crease cut there.
+        graph = cut;
+        label = label_vertices(sub, adjacency, graph, samples, &dist);
+        dual = build_dual(sub, label, graph);
+        r.stats.crease_cuts = 1;
+      }
+      r.stats.merged_duplicates = dual.merged;
+      r.mesh.positions.clear();
+      for (Index v : samples) r.mesh.positions.push_back(sub.positions[v]);
+      r.stats.flap_splits = split_flaps(dual.triangles, samples.size());
+      r.stats.pillows_removed = remove_pillows(dual.triangles);
+      r.stats.edges_unzipped = unzip_doubled_edges(dual.triangles, r.mesh.positions);
+      r.stats.orphans_inserted = insert_orphans(dual.triangles, r.mesh.positions, sub, label);
+      r.mesh.triangles = std::move(dual.triangles);
+      // Degenerate triangles are checked after the flips, which remove most of them.
+      attempt.failure = verify(r.mesh, reference, /*allow_degenerate=*/true);
+      std::vector<std::uint8_t> at;
+      if (attempt.failure.empty()) {
+        if (options.improve) {
+          TriangleMesh flipped = r.mesh;
+          Flipper flipper(flipped, dual.feature_edges,
+                          std::cos(options.max_flip_dihedral_deg * std::numbers::pi / 180.0));
+          const std::size_t flips = flipper.run(options.cancel);
+          // A flip pass that broke a check other than degeneracy is dropped.
+          if (verify(flipped, reference, /*allow_degenerate=*/true).empty()) {
+            r.mesh = std::move(flipped);
+            r.stats.flips = flips;
+            dual.feature_edges = flipper.protected_edges();
+          }
+        }
+        attempt.failure = verify(r.mesh, reference);  // always, on what is returned
+        if (attempt.failure.empty()) break;
+        if (!add_vertices) return attempt;
+        // Flat triangles left (collinear samples the flips could not separate): split the
+        // cells of their corners.
+        at.assign(samples.size(), 0);
+        const auto& p = r.mesh.positions;
+        for (const Triangle& t : r.mesh.triangles)
+          if (triangle_quality(p[t[0]], p[t[1]], p[t[2]]) < kDegenerateQuality)
+            for (Index v : t) at[v] = 1;
+      } else {
+        if (!add_vertices) return attempt;
+        static_cast<void>(find_defects(r.mesh, &at));
+      }
+      // Split the cells at a defect and those that are not disks at their farthest vertex.
+      std::vector<Index> cells = cells_not_disks(sub, adjacency, label, samples.size());
+      for (Index v = 0; v < at.size(); ++v)
+        if (at[v]) cells.push_back(v);
+      std::sort(cells.begin(), cells.end());
+      cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+      attempt.offenders = cells.size();
+      extra = farthest_in_cells(cells, label, dist, samples.size());
+    }
+    if (!add_vertices || extra.empty() || round >= options.max_insertion_rounds ||
+        samples.size() + extra.size() > user_samples + max_added)
+      return attempt;
+    for (Index v : extra) add_vertex(v, samples, is_sample);
+    ++r.stats.insertion_rounds;
   }
-  attempt.failure = verify(r.mesh, reference);  // always, on what is returned
-  if (!attempt.failure.empty()) return attempt;
   if (options.relax_iterations > 0) {
     TriangleMesh relaxed = r.mesh;
     TriangulationStats relaxed_stats = r.stats;
@@ -962,7 +1201,7 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
     throw Error(ErrorCode::Usage,
                 "triangulate_samples: classification or adjacency does not "
                 "match M_sub");
-  if (samples.size() < 3)
+  if (samples.size() < 3 && !options.add_vertices)
     throw TriangulationError("the triangulation needs at least 3 samples, got " +
                              std::to_string(samples.size()));
   std::vector<std::uint8_t> is_sample(n, 0);
@@ -975,8 +1214,12 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
   std::vector<std::uint8_t> feature_vertex(n);
   for (std::size_t v = 0; v < n; ++v)
     feature_vertex[v] = classification.classes[v] != VertexClass::Smooth;
-  Attempt attempt = triangulate_once(sub, adjacency, samples, feature_vertex, options);
-  // Refine M_sub (1-to-4) while the dual fails: the samples keep their vertex indices.
+  std::vector<Index> vertices = samples;  // the samples, then the vertices the remesh adds
+  const std::size_t max_added = std::max<std::size_t>(kMinAddedVertices, samples.size() / 2);
+  Attempt attempt = triangulate_once(sub, adjacency, vertices, is_sample, feature_vertex, options,
+                                     options.add_vertices, samples.size(), max_added);
+  const std::size_t added = vertices.size() - samples.size();
+  // Refine M_sub (1-to-4) while the dual fails: the vertices keep their indices.
   TriangleMesh finer;
   int level = 0;
   while (!attempt.failure.empty() && level < options.max_refinements) {
@@ -988,20 +1231,39 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
                                     .cancel = options.cancel});
     const std::size_t old = feature_vertex.size();
     feature_vertex.resize(refined.mesh.positions.size());
+    is_sample.resize(refined.mesh.positions.size(), 0);
     for (std::size_t i = 0; i < refined.parents.size(); ++i) {
       const auto [a, b] = refined.parents[i];
       feature_vertex[old + i] = feature_vertex[a] && feature_vertex[b];
     }
     const VertexAdjacency refined_adjacency(refined.mesh);
-    attempt = triangulate_once(refined.mesh, refined_adjacency, samples, feature_vertex, options);
+    const TriangulationStats kept = attempt.result.stats;
+    attempt = triangulate_once(refined.mesh, refined_adjacency, vertices, is_sample, feature_vertex,
+                               options, false, samples.size(), 0);
+    attempt.result.stats.boundary_vertices_added = kept.boundary_vertices_added;
+    attempt.result.stats.insertion_rounds = kept.insertion_rounds;
     finer = std::move(refined.mesh);
     ++level;
   }
-  if (!attempt.failure.empty())
-    throw TriangulationError("the triangulation of the " + std::to_string(samples.size()) +
-                             " samples fails: " + attempt.failure + " (after " +
-                             std::to_string(level) + " refinements of M_sub)");
+  if (!attempt.failure.empty()) {
+    // An estimate, not a search: the cells that could not be closed are about the size of
+    // those split so far, so twice the density of samples the remesh reached usually closes.
+    const TopologyStats& t = attempt.reference;
+    const std::size_t estimate = (2 * (vertices.size() + attempt.offenders) + 99) / 100 * 100;
+    throw TriangulationError(
+        "the triangulation of the " + std::to_string(samples.size()) +
+        " samples fails: " + attempt.failure + " (after adding " + std::to_string(added) +
+        " vertices in " + std::to_string(attempt.result.stats.insertion_rounds) + " rounds and " +
+        std::to_string(level) + " refinements of M_sub); the mesh (genus " +
+        std::to_string(t.genus) + ", " + std::to_string(t.boundary_loops) + " boundary loops, " +
+        std::to_string(t.components) + " components) needs an estimated ~" +
+        std::to_string(estimate) + " samples, got " + std::to_string(samples.size()) +
+        ": raise -n");
+  }
   attempt.result.stats.refinements = level;
+  attempt.result.added_vertices.assign(
+      vertices.begin() + static_cast<std::ptrdiff_t>(samples.size()), vertices.end());
+  attempt.result.stats.added_vertices = added;
   return std::move(attempt.result);
 }
 

@@ -42,12 +42,10 @@ struct PipelineOptions {
   ClassificationOptions classification;
   RepairOptions repair;
   /// Paper step 4: triangulate the samples on M_sub after sampling (PipelineResult::remesh,
-  /// SamplingReport::remesh). When the samples are too few for the mesh's topology, sample_mesh
-  /// throws Error(Usage) naming the count that works (see triangulation.h).
+  /// SamplingReport::remesh). When the samples are too few for the mesh's topology even with
+  /// the vertices the triangulation adds, sample_mesh throws Error(Usage) saying why and
+  /// naming an estimated count that works (see triangulation.h); it never samples again.
   bool triangulate = false;
-  /// When the triangulation fails: re-sample at 2N, 4N, 8N to name the count that works
-  /// (seconds to minutes on large meshes). false: throw Error(Usage) at once with what failed.
-  bool find_needed_count = true;
   TriangulationOptions triangulation;
   RemeshMeasureOptions remesh_measure;
   /// Called after each stage with its name ("load", "repair", "subdivide", "classify",
@@ -106,12 +104,14 @@ struct SamplingReport {
 struct PipelineResult {
   SampleSet samples;
   SamplingReport report;
-  /// With options.triangulate: the remesh; its vertex i is sample i.
+  /// With options.triangulate: the remesh; its vertex i < samples.size() is sample i, the
+  /// rest are vertices it added (TriangulationResult::added_vertices).
   std::optional<TriangleMesh> remesh;
   /// With options.triangulate: the remesh's vertex properties, for
   /// write_mesh(path, *remesh, &remesh_vertices): the samples, except that a vertex moved by
   /// the relaxation (triangulation.relax_iterations) has its new position and the remesh's
-  /// vertex normal there. Equal to `samples` without relaxation.
+  /// vertex normal there, followed by the added vertices (radius 0). Equal to `samples`
+  /// without relaxation and added vertices.
   SampleSet remesh_vertices;
 };
 

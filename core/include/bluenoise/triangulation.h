@@ -84,6 +84,10 @@ inline constexpr double kDegenerateQuality = 1e-3;
 /// stops after about 5 (bench/results/triangulation.md).
 inline constexpr int kMaxRelaxIterations = 100;
 
+/// The remesh adds at most max(kMinAddedVertices, N / 2) vertices to N samples; past that the
+/// samples are too few and the triangulation fails with an estimate of the count that works.
+inline constexpr std::size_t kMinAddedVertices = 64;
+
 struct TriangulationOptions {
   /// Crease edges of M_sub: dihedral angle (between face normals) at least this, in degrees,
   /// with both endpoints classified sharp or corner. 25 is just under the classifier's sharp
@@ -92,7 +96,15 @@ struct TriangulationOptions {
   /// Edge flips only between triangles whose normals differ by at most this (degrees).
   double max_flip_dihedral_deg = 12.0;
   bool improve = true;      ///< run the Delaunay edge flips
-  int max_refinements = 2;  ///< 1-to-4 refinements of M_sub tried when the dual fails a check
+  int max_refinements = 1;  ///< 1-to-4 refinements of M_sub tried when the dual still fails
+  /// Add remesh vertices where the samples' dual cannot close (see "Topology-aware vertices"
+  /// above); false: fail at once, every vertex is a sample.
+  bool add_vertices = true;
+  /// With add_vertices: the longest arc along a boundary loop without a vertex (0: no bound).
+  /// sample_mesh sets 4 R_min, twice the spacing of smooth samples (radius about 2 R_min).
+  double max_boundary_gap = 0.0;
+  /// Rounds of "split the bad cells, label again" before giving up (each is one labelling).
+  int max_insertion_rounds = 8;
   /// Passes of tangential relaxation after the flips (0: off, vertex i stays at sample i).
   /// Moves the smooth vertices that are on no crease or boundary edge and lie on M_sub.
   int relax_iterations = 0;
@@ -112,16 +124,21 @@ struct TriangulationStats {
   std::size_t crease_cuts = 0;        ///< relabellings with the crease cut at enclosed samples
   std::size_t edges_unzipped = 0;     ///< edges of cells touching twice, one side flipped
   std::size_t orphans_inserted = 0;   ///< samples in no dual triangle, inserted by a 1-to-3 split
-  std::size_t flips = 0;              ///< edge flips done by the quality pass
-  std::size_t feature_edges = 0;      ///< output edges that follow a crease or a boundary
-  std::size_t relaxed_vertices = 0;   ///< vertices the relaxation moved off their sample
-  std::size_t relax_rejected = 0;     ///< relaxation moves undone (a fold or a worse angle)
-  bool relax_dropped = false;         ///< the relaxed mesh failed a check; the unrelaxed one kept
+  std::size_t added_vertices = 0;     ///< vertices added to the samples (all reasons)
+  std::size_t boundary_vertices_added = 0;  ///< of which on boundary loops with < 3 samples
+  int insertion_rounds = 0;                 ///< rounds of "split the bad cells, label again"
+  std::size_t flips = 0;                    ///< edge flips done by the quality pass
+  std::size_t feature_edges = 0;            ///< output edges that follow a crease or a boundary
+  std::size_t relaxed_vertices = 0;         ///< vertices the relaxation moved off their sample
+  std::size_t relax_rejected = 0;           ///< relaxation moves undone (a fold or a worse angle)
+  bool relax_dropped = false;  ///< the relaxed mesh failed a check; the unrelaxed one kept
 };
 
 struct TriangulationResult {
-  /// Vertex i is sample i: at the sample's position, or moved along M_sub by the relaxation.
+  /// Vertex i < N is sample i: at the sample's position, or moved along M_sub by the
+  /// relaxation; vertex N + k is the M_sub vertex added_vertices[k].
   TriangleMesh mesh;
+  std::vector<Index> added_vertices;  ///< M_sub vertices the remesh added, in vertex order
   TriangulationStats stats;
 };
 
