@@ -57,12 +57,25 @@
 //   consistently oriented; no duplicate triangle (same three vertices) and no degenerate one
 //   (Q below kDegenerateQuality); the same components, boundary loops and genus as M_sub.
 //   A result that fails is never returned: triangulate_samples() throws TriangulationError.
-// - Too few samples for the topology (a cell that is an annulus around a handle, a thin part):
-//   TriangulationError (ErrorCode::Usage, exit 64). sample_mesh() with triangulate = true
-//   catches it, re-runs the sampler with 2N, 4N, ... (up to 8 N) to find a count that works,
-//   and throws Error(Usage) saying "the triangulation needs at least ~K samples for this mesh
-//   (genus G), got N". We fail rather than return a remesh flagged as invalid, because a
-//   caller that writes the mesh would otherwise ship a broken file; the error names the fix.
+// - Topology-aware vertices (add_vertices, on by default; docs/remesh.md): the remesh may add
+//   M_sub vertices to the samples, appended after them (vertex i < N is still sample i).
+//   Before labelling, every boundary loop gets a vertex at least every max_boundary_gap along
+//   it and at least three vertices whatever its length (sampled like a crease: consecutive ones
+//   are joined by a boundary edge). Then, in rounds: a connected component with no sample gets
+//   its smallest vertex; when the dual fails a check, each cell at a local defect (a vertex in
+//   no triangle, an edge with more than two triangles, a vertex with two fans, a corner of a
+//   flat triangle left after the flips) and each cell that is not a disk (not connected, or
+//   Euler characteristic V - E + F of its vertices, edges and triangles other than 1: an
+//   annulus around a handle, a thin part or a hole, a whole closed piece) gets the vertex of
+//   the cell farthest from its sample, and the vertices are labelled again. At most
+//   max_insertion_rounds rounds and max(kMinAddedVertices, N / 2) vertices; the pipeline is
+//   never re-run.
+// - Too few samples even so: TriangulationError (ErrorCode::Usage, exit 64) saying which check
+//   failed, how many vertices were added, the mesh's genus, boundary loops and components, and
+//   an estimated count ("needs an estimated ~K samples, got N: raise -n"), K = twice the vertex
+//   count reached plus the cells still bad, rounded up to 100: an estimate, not a search. We
+//   fail rather than return a remesh flagged as invalid, because a caller that writes the mesh
+//   would otherwise ship a broken file; the error names the fix.
 #pragma once
 
 #include <cstddef>
