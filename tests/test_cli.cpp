@@ -140,13 +140,16 @@ TEST_F(Cli, MeshOutErrorsAreUsageErrorsAndWriteNothing) {
   r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) + " --mesh-out " +
                     quoted(out));
   EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
-  // Far too few samples for a genus-2 part: the error says how many would do.
-  r = run_bluenoise("sample " + quoted(bracket_) + " -n 4 -o " + quoted(out) + " --mesh-out " +
-                    quoted(dir_ / "remesh.ply"));
-  EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
-  EXPECT_NE(r.stderr_text.find("samples for this mesh"), std::string::npos) << r.stderr_text;
   EXPECT_FALSE(std::filesystem::exists(out));
-  EXPECT_FALSE(std::filesystem::exists(dir_ / "remesh.ply"));
+  // Far too few samples for a genus-2 part: the remesh adds vertices where cells cannot close
+  // (docs/remesh.md) and keeps the genus.
+  r = run_bluenoise("sample " + quoted(bracket_) + " -n 4 -o " + quoted(out) + " --mesh-out " +
+                    quoted(dir_ / "few.ply"));
+  EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
+  const TopologyStats few = topology_stats(read_mesh(dir_ / "few.ply").mesh);
+  EXPECT_EQ(few.genus, topology_stats(read_mesh(bracket_).mesh).genus);
+  EXPECT_EQ(few.nonmanifold_edges, 0u);
+  std::filesystem::remove(out);
   // --relax shapes the remesh: without --mesh-out it is a usage error, and so is K > 100.
   r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) + " --relax 5");
   EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
