@@ -25,3 +25,9 @@ target_link_libraries(bluenoise-direct PRIVATE bluenoise::core TBB::tbb nlohmann
 add_executable(bluenoise-remesh remesh_main.cpp)
 target_link_libraries(bluenoise-remesh PRIVATE bluenoise::core bluenoise::service TBB::tbb nlohmann_json::nlohmann_json
                       CLI11::CLI11 bluenoise_flags)
+
+# bluenoise-classification INPUT N...: class shares, crease precision/recall, count error per N
+# (issue: scale-aware classification); see run_classification.sh.
+add_executable(bluenoise-classification classification_main.cpp)
+target_link_libraries(bluenoise-classification PRIVATE bluenoise::core TBB::tbb CLI11::CLI11
+                      bluenoise_flags)

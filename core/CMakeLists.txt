@@ -8,6 +8,7 @@ add_library(bluenoise_core
   src/mesh_topology.cpp
   src/classification.cpp
   src/geodesic.cpp
+  src/radius.cpp
   src/sampling.cpp
   src/pipeline.cpp
   src/analysis.cpp

@@ -5,11 +5,14 @@
 #include <Eigen/Geometry>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 
 #include "bluenoise/classification.h"
 #include "bluenoise/mesh_topology.h"
+#include "bluenoise/pipeline.h"
+#include "bluenoise/radius.h"
 #include "bluenoise/shapes.h"
 #include "bluenoise/subdivision.h"
 
@@ -29,6 +32,8 @@ Subdivided subdivide(const std::string& shape, double fraction = 0.02) {
   return s;
 }
 
+/// Without r_min the default classifier votes at sigma = 1% of the diagonal (classification.h):
+/// the clean generated shapes then have exact answers on a 2%-of-the-diagonal M_sub.
 Classification classify(const TriangleMesh& mesh) {
   const VertexAdjacency adjacency(mesh);
   return classify_vertices(mesh, adjacency, {});
@@ -103,7 +108,7 @@ TEST(Classification, RaisedCancelFlagStopsTheParallelLoops) {
   ClassificationOptions options;
   options.cancel = CancelFlag{&raised};
   EXPECT_THROW((void)classify_vertices(s.sub, adjacency, options), Cancelled);
-  EXPECT_THROW((void)vote_tensors(s.sub, adjacency, s.sub.positions.size(), 0.05, options.cancel),
+  EXPECT_THROW((void)vote_tensors(s.sub, adjacency, s.sub.positions.size(), 0.05, options),
                Cancelled);
 }
 
@@ -189,6 +194,94 @@ TEST(Classification, SigmaIsALengthNotARingCount) {
     EXPECT_EQ(c.counts[0], 8u) << fraction;
     EXPECT_NEAR(c.sigma, 0.01 * std::sqrt(3.0), 1e-12);
   }
+}
+
+}  // namespace
+}  // namespace bluenoise
+
+namespace bluenoise {
+namespace {
+
+/// M_sub of a shape as the pipeline builds it for N samples, classified with the defaults.
+struct AtCount {
+  TriangleMesh sub;
+  Classification c;
+  double r_min = 0.0;
+};
+
+AtCount classify_at(const TriangleMesh& input, std::size_t n) {
+  AtCount a;
+  a.r_min = minimum_radius(surface_area(input), n, kDefaultAlpha);
+  a.sub = subdivide_midpoint(input, {.mode = SubdivisionMode::Auto,
+                                     .max_edge_length = kAutoEdgeFraction * a.r_min})
+              .mesh;
+  ClassificationOptions options;
+  options.r_min = a.r_min;
+  a.c = classify_vertices(a.sub, VertexAdjacency(a.sub), options);
+  return a;
+}
+
+TEST(ScaleAware, FilletsBelowTheSpacingAreCreasesAboveAreSmooth) {
+  for (std::size_t n : {1000u}) {
+    const double r_min = minimum_radius(6.0, n, kDefaultAlpha);  // area of the unit cube
+    for (double ratio : {0.1, 0.5, 2.0, 5.0}) {
+      const AtCount a = classify_at(make_filleted_cube(ratio * r_min), n);
+      const double sharp = static_cast<double>(a.c.counts[1] + a.c.counts[0]);
+      // A crease along the 12 edges (length ~12) has ~12 / h_sub vertices.
+      const double crease_vertices = 12.0 / (kAutoEdgeFraction * a.r_min);
+      if (ratio < 1.0)
+        EXPECT_GT(sharp, 0.8 * crease_vertices) << "N " << n << " r/R_min " << ratio;
+      else
+        EXPECT_EQ(sharp, 0.0) << "N " << n << " r/R_min " << ratio;
+    }
+  }
+}
+
+TEST(ScaleAware, CoarseSmoothShapesHaveNoFeatures) {
+  for (const char* shape : {"coarse-sphere", "coarse-torus", "blob"})
+    for (std::size_t n : {1000u, 2000u, 8000u}) {
+      const AtCount a = classify_at(make_shape(shape), n);
+      EXPECT_EQ(a.c.counts[0], 0u) << shape << " N " << n;
+      EXPECT_EQ(a.c.counts[1], 0u) << shape << " N " << n;
+    }
+}
+
+TEST(ScaleAware, ConeTipIsTheOnlyCornerAndTheRimIsACrease) {
+  for (std::size_t n : {1000u, 3000u}) {
+    const AtCount a = classify_at(make_cone(), n);
+    ASSERT_EQ(a.c.counts[0], 1u) << "N " << n;
+    for (std::size_t v = 0; v < a.sub.positions.size(); ++v) {
+      const Vec3& p = a.sub.positions[v];
+      if (a.c.classes[v] == VertexClass::Corner) {
+        EXPECT_LT((p - Vec3(0, 0, 1)).norm(), a.r_min) << p.transpose();
+      }
+      const bool rim = std::abs(p.z()) < 1e-12 && std::abs(p.head<2>().norm() - 0.5) < 1e-9;
+      if (rim) {
+        EXPECT_EQ(a.c.classes[v], VertexClass::Sharp) << p.transpose();
+      }
+    }
+  }
+}
+
+TEST(ScaleAware, SaddleVertexIsSmooth) {
+  for (std::size_t n : {500u, 2000u}) {
+    const AtCount a = classify_at(make_saddle(), n);
+    for (std::size_t v = 0; v < a.sub.positions.size(); ++v) {
+      const Vec3& p = a.sub.positions[v];
+      if (std::max(std::abs(p.x()), std::abs(p.y())) < 0.6) {
+        ASSERT_EQ(a.c.classes[v], VertexClass::Smooth) << "N " << n << " at " << p.transpose();
+      }
+    }
+  }
+}
+
+TEST(ScaleAware, SigmaFollowsRMinAndThePaperPresetUsesTheDiagonal) {
+  const AtCount a = classify_at(make_cube(), 1000);
+  EXPECT_NEAR(a.c.sigma, 2.0 * a.r_min, 1e-12);
+  EXPECT_NEAR(a.c.sigma_small, 0.5 * a.r_min, 1e-12);
+  ClassificationOptions paper = paper_classification();
+  paper.r_min = a.r_min;
+  EXPECT_NEAR(resolve_sigma(paper, std::sqrt(3.0)), 0.01 * std::sqrt(3.0), 1e-15);
 }
 
 }  // namespace

@@ -446,3 +446,74 @@ TEST(Bracket, HasGenusTwoAndChamferCorners) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(KnownAnswerShapes, AreClosedOrientedManifolds) {
+  for (const auto& [name, genus] :
+       std::vector<std::pair<std::string, int>>{{"coarse-sphere", 0},
+                                                {"coarse-torus", 1},
+                                                {"blob", 0},
+                                                {"cone", 0},
+                                                {"filleted-cube:0.1", 0},
+                                                {"cube-noise:0.003", 0}}) {
+    SCOPED_TRACE(name);
+    expect_valid_closed_manifold(bluenoise::make_shape(name), genus);
+  }
+  EXPECT_EQ(bluenoise::make_shape("coarse-sphere").triangles.size(), 320u);
+  EXPECT_EQ(bluenoise::make_shape("coarse-torus").triangles.size(), 768u);
+}
+
+TEST(KnownAnswerShapes, FilletedCubeLiesOnTheRoundedBox) {
+  const double r = 0.1, h = 0.5;
+  const TriangleMesh mesh = bluenoise::make_filleted_cube(r);
+  for (const Vec3& p : mesh.positions) {
+    const Vec3 inner = p.cwiseMax(-(h - r)).cwiseMin(h - r);
+    EXPECT_NEAR((p - inner).norm(), r, 1e-12) << p.transpose();
+  }
+  // Area of the rounded box: 6 (s - 2r)^2 flat + 6 pi r (s - 2r) cylinders + 4 pi r^2 sphere;
+  // the tessellation is inscribed, so a little below.
+  double area = 0.0;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& [a, b, c] = mesh.triangles[t];
+    area +=
+        0.5 *
+        (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]).norm();
+  }
+  const double s = 1.0 - 2 * r;
+  const double exact = 6 * s * s + 6 * std::numbers::pi * r * s + 4 * std::numbers::pi * r * r;
+  EXPECT_LT(area, exact);
+  EXPECT_GT(area, 0.995 * exact);
+  EXPECT_THROW((void)bluenoise::make_filleted_cube(0.5), bluenoise::Error);
+  EXPECT_THROW((void)bluenoise::make_shape("filleted-cube:x"), bluenoise::Error);
+}
+
+TEST(KnownAnswerShapes, NoiseIsDeterministicWithTheRequestedDeviation) {
+  const TriangleMesh clean = bluenoise::make_cube(1.0, 40);
+  TriangleMesh a = clean, b = clean;
+  bluenoise::add_gaussian_noise(a, 0.003, 7);
+  bluenoise::add_gaussian_noise(b, 0.003, 7);
+  EXPECT_EQ(a.positions, b.positions);
+  double sum2 = 0.0;
+  for (std::size_t v = 0; v < a.positions.size(); ++v)
+    sum2 += (a.positions[v] - clean.positions[v]).squaredNorm();
+  const double sd = std::sqrt(sum2 / (3.0 * static_cast<double>(a.positions.size())));
+  EXPECT_NEAR(sd, 0.003 * std::sqrt(3.0), 0.05 * 0.003 * std::sqrt(3.0));
+}
+
+TEST(KnownAnswerShapes, ConeHasItsApexAndSaddleIsAnOpenPatch) {
+  const TriangleMesh cone = bluenoise::make_cone();
+  EXPECT_NE(std::find(cone.positions.begin(), cone.positions.end(), Vec3(0, 0, 1)),
+            cone.positions.end());
+  const TriangleMesh saddle = bluenoise::make_saddle(0.3, 24);
+  std::map<Edge, int> uses;
+  for (const auto& t : saddle.triangles)
+    for (int i = 0; i < 3; ++i) ++uses[undirected(t[i], t[(i + 1) % 3])];
+  const auto boundary =
+      std::count_if(uses.begin(), uses.end(), [](const auto& e) { return e.second == 1; });
+  EXPECT_EQ(boundary, 4 * 24);
+  for (const Vec3& p : saddle.positions)
+    EXPECT_NEAR(p.z(), 0.3 * (p.x() * p.x() - p.y() * p.y()), 1e-15);
+}
+
+}  // namespace

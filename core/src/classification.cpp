@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <unordered_set>
 
 #include "bluenoise/errors.h"
@@ -51,6 +52,37 @@ std::array<double, 3> normalised_eigenvalues(const Eigen::Matrix3d& tensor) {
   const Vec3 ev = solver.eigenvalues().cwiseMax(0.0);  // ascending
   const double sum = ev.sum();
   return {ev[2] / sum, ev[1] / sum, ev[0] / sum};
+}
+
+/// Bilateral normal filter: each face normal becomes the normalised sum of A_g exp(-(1 - n_f.n_g)
+/// / (1 - cos angle)) n_g over the faces g sharing a vertex with f (f included), `iterations`
+/// times. Faces across a crease much sharper than `angle` barely count, so creases stay sharp
+/// while per-face noise averages out. Parallel; each face reads only the previous iteration.
+void denoise_normals(const TriangleMesh& mesh, const VertexAdjacency& adjacency, FaceData& faces,
+                     int iterations, double angle_deg, const CancelFlag& cancel) {
+  const double scale = 1.0 - std::cos(angle_deg * std::numbers::pi / 180.0);
+  std::vector<Vec3> next(faces.normals.size());
+  for (int it = 0; it < iterations; ++it) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, next.size(), 2048), [&](const auto& r) {
+      cancel.check();
+      std::vector<Index> seen;
+      for (std::size_t f = r.begin(); f != r.end(); ++f) {
+        const Vec3& n = faces.normals[f];
+        Vec3 sum = Vec3::Zero();
+        seen.clear();
+        for (Index corner : mesh.triangles[f])
+          for (Index g : adjacency.triangles(corner)) {
+            if (std::find(seen.begin(), seen.end(), g) != seen.end()) continue;
+            seen.push_back(g);
+            const Vec3& m = faces.normals[g];
+            sum += faces.areas[g] * std::exp(-(1.0 - n.dot(m)) / scale) * m;
+          }
+        const double norm = sum.norm();
+        next[f] = norm > 0.0 ? Vec3(sum / norm) : n;
+      }
+    });
+    faces.normals.swap(next);
+  }
 }
 
 /// A bend vertex has two incident face normals more than ~1e-6 rad apart (up to sign: tensor
@@ -179,105 +211,196 @@ class Neighbourhood {
 
 }  // namespace
 
+ClassificationOptions paper_classification() {
+  ClassificationOptions o;
+  o.classifier = Classifier::Paper;
+  return o;
+}
+
 double resolve_sigma(const ClassificationOptions& options, double bbox_diagonal) {
-  const double sigma = options.sigma > 0.0 ? options.sigma : options.sigma_fraction * bbox_diagonal;
+  double sigma = options.sigma;
+  if (!(sigma > 0.0))
+    sigma = options.classifier == Classifier::ScaleAware && options.r_min > 0.0
+                ? options.sigma_per_r_min * options.r_min
+                : options.sigma_fraction * bbox_diagonal;
   if (!(sigma > 0.0) || !std::isfinite(sigma))
     throw Error(ErrorCode::Usage, "classification: sigma must be a positive length");
   return sigma;
 }
 
-std::vector<Eigen::Matrix3d> vote_tensors(const TriangleMesh& vote_mesh,
-                                          const VertexAdjacency& adjacency, std::size_t count,
-                                          double sigma, const CancelFlag& cancel) {
-  const FaceData faces = face_data(vote_mesh);
+double vote_edge_length(const ClassificationOptions& options, double sigma) {
+  return options.classifier == Classifier::Paper ? sigma : 0.5 * sigma;
+}
+
+VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& adjacency,
+                         std::size_t count, double sigma, const ClassificationOptions& options) {
+  const CancelFlag& cancel = options.cancel;
+  const bool two_scales = options.classifier == Classifier::ScaleAware;
+  const double sigma_s = options.small_fraction * sigma;
+  FaceData faces = face_data(vote_mesh);
+  if (two_scales)
+    denoise_normals(vote_mesh, adjacency, faces, options.denoise_iterations,
+                    options.denoise_angle_deg, cancel);
   // A neighbourhood without a bend vertex is planar: its tensor is exactly n n^T.
   // Only vertices within sigma of a bend need the sum.
   const NearBend near_bend(vote_mesh.positions, bend_vertices(adjacency, faces), sigma);
   Neighbourhood neighbourhood(vote_mesh, adjacency, faces, sigma);
-  std::vector<Eigen::Matrix3d> tensors(count, Eigen::Matrix3d::Zero());
+  VoteTensors t;
+  t.large.assign(count, Eigen::Matrix3d::Zero());
+  if (two_scales) t.small.assign(count, Eigen::Matrix3d::Zero());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 256), [&](const auto& range) {
     cancel.check();  // thrown out of parallel_for to the caller
     for (std::size_t vi = range.begin(); vi != range.end(); ++vi) {
       const auto v = static_cast<Index>(vi);
       const Vec3& p = vote_mesh.positions[v];
-      Eigen::Matrix3d& tensor = tensors[v];
+      Eigen::Matrix3d& large = t.large[v];
       if (!near_bend(p)) {
         const auto around = adjacency.triangles(v);
         if (!around.empty())
-          tensor = faces.normals[around[0]] * faces.normals[around[0]].transpose();
+          large = faces.normals[around[0]] * faces.normals[around[0]].transpose();
+        if (two_scales) t.small[v] = large;
         continue;
       }
+      const auto own = adjacency.triangles(v);
+      Eigen::Matrix3d small = Eigen::Matrix3d::Zero();
       for (Index f : neighbourhood.gather(v).faces) {
-        const double w =
-            faces.areas[f] * std::exp(-(p - faces.centroids[f]).norm() / (sigma / 3.0));
-        tensor += w * faces.normals[f] * faces.normals[f].transpose();
+        const double d = (p - faces.centroids[f]).norm();
+        const Eigen::Matrix3d nn = faces.normals[f] * faces.normals[f].transpose();
+        large += faces.areas[f] * std::exp(-d / (sigma / 3.0)) * nn;
+        if (two_scales && (d <= sigma_s || std::find(own.begin(), own.end(), f) != own.end()))
+          small += faces.areas[f] * std::exp(-d / (sigma_s / 3.0)) * nn;
       }
-      const double trace = tensor.trace();
-      if (trace > 0.0) tensor /= trace;
+      if (const double trace = large.trace(); trace > 0.0) large /= trace;
+      if (two_scales) {
+        if (const double trace = small.trace(); trace > 0.0) small /= trace;
+        t.small[v] = small;
+      }
     }
   });
-  return tensors;
+  if (!two_scales) t.small = t.large;
+  return t;
 }
 
-void interpolate_tensors(std::vector<Eigen::Matrix3d>& tensors,
-                         const std::vector<std::array<Index, 2>>& parents) {
-  for (const auto& [a, b] : parents) tensors.push_back(0.5 * (tensors[a] + tensors[b]));
+void interpolate_tensors(VoteTensors& tensors, const std::vector<std::array<Index, 2>>& parents) {
+  for (auto* field : {&tensors.large, &tensors.small})
+    for (const auto& [a, b] : parents) field->push_back(0.5 * ((*field)[a] + (*field)[b]));
 }
+
+namespace {
+
+/// Non-maximum suppression: a corner is the strongest candidate (by `strength`) within sigma;
+/// the others keep the class given before (sharp: they sit on the creases meeting there).
+void keep_strongest_corners(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                            const FaceData& faces, double sigma,
+                            const std::vector<std::uint8_t>& candidate,
+                            const std::vector<double>& strength, Classification& result) {
+  std::vector<Index> candidates;
+  for (std::size_t v = 0; v < candidate.size(); ++v)
+    if (candidate[v]) candidates.push_back(static_cast<Index>(v));
+  Neighbourhood neighbourhood(mesh, adjacency, faces, sigma);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, candidates.size(), 16), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      const Index v = candidates[i];
+      const Scratch& s = neighbourhood.gather(v);
+      const bool is_max = std::none_of(s.queue.begin(), s.queue.end(), [&](Index u) {
+        if (u == v || !candidate[u]) return false;
+        return strength[u] > strength[v] || (strength[u] == strength[v] && u < v);
+      });
+      if (is_max) result.classes[v] = VertexClass::Corner;
+    }
+  });
+}
+
+/// The M_sub one-ring tensor's eigenvalues (raw face normals).
+std::array<double, 3> ring_eigenvalues(const VertexAdjacency& adjacency, const FaceData& faces,
+                                       Index v) {
+  Eigen::Matrix3d ring = Eigen::Matrix3d::Zero();
+  for (Index f : adjacency.triangles(v))
+    ring += faces.areas[f] * faces.normals[f] * faces.normals[f].transpose();
+  return normalised_eigenvalues(ring);
+}
+
+/// The unit eigenvector of the smallest eigenvalue: the crease direction.
+Vec3 crease_direction(const Eigen::Matrix3d& tensor) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+  solver.computeDirect(tensor);
+  return solver.eigenvectors().col(0).normalized();
+}
+
+}  // namespace
 
 Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
-                                 const std::vector<Eigen::Matrix3d>& tensors, double sigma,
+                                 const VoteTensors& tensors, double sigma,
                                  const ClassificationOptions& options) {
   const std::size_t n = mesh.positions.size();
-  if (tensors.size() != n)
+  if (tensors.large.size() != n || tensors.small.size() != n)
     throw Error(ErrorCode::Internal, "classify_vertices: one tensor per vertex expected");
+  const bool scale_aware = options.classifier == Classifier::ScaleAware;
   Classification result;
   result.sigma = sigma;
+  result.sigma_small = scale_aware ? options.small_fraction * sigma : 0.0;
   result.eigenvalues.resize(n);
   result.classes.assign(n, VertexClass::Smooth);
   const FaceData faces = face_data(mesh);
   const std::vector<std::uint8_t> is_bend = bend_vertices(adjacency, faces);
-  std::vector<std::uint8_t> corner_candidate(n, 0);
+  std::vector<std::uint8_t> corner_candidate(n, 0), sharp_candidate(n, 0);
+  std::vector<double> corner_strength(n, 0.0), crease_saliency(n, 0.0);
   const double ring_sharp = options.ring_fraction * options.sharp_threshold;
   const double ring_corner = options.ring_fraction * options.corner_threshold;
 
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
     options.cancel.check();
     for (std::size_t v = range.begin(); v != range.end(); ++v) {
-      const auto ev = normalised_eigenvalues(tensors[v]);
+      const auto ev = normalised_eigenvalues(tensors.large[v]);
       result.eigenvalues[v] = ev;
-      if (!is_bend[v] || ev[1] < ring_sharp) continue;
-      // One-ring tensor: a feature vertex must lie on a bend of M_sub itself, which keeps the
-      // feature classes one vertex thin, on the input's creases.
-      Eigen::Matrix3d ring = Eigen::Matrix3d::Zero();
-      for (Index f : adjacency.triangles(static_cast<Index>(v)))
-        ring += faces.areas[f] * faces.normals[f] * faces.normals[f].transpose();
-      const auto ring_ev = normalised_eigenvalues(ring);
-      if (ev[1] >= options.sharp_threshold && ring_ev[1] >= ring_sharp)
-        result.classes[v] = VertexClass::Sharp;
-      if (ev[2] >= options.corner_threshold && ring_ev[2] >= ring_corner) corner_candidate[v] = 1;
+      if (!scale_aware) {  // the paper's thresholds on the one tensor
+        corner_strength[v] = ev[2];
+        if (!is_bend[v] || ev[1] < ring_sharp) continue;
+        const auto ring_ev = ring_eigenvalues(adjacency, faces, static_cast<Index>(v));
+        if (ev[1] >= options.sharp_threshold && ring_ev[1] >= ring_sharp)
+          result.classes[v] = VertexClass::Sharp;
+        if (ev[2] >= options.corner_threshold && ring_ev[2] >= ring_corner) corner_candidate[v] = 1;
+        continue;
+      }
+      const auto small = normalised_eigenvalues(tensors.small[v]);
+      const double crease_small = small[1] - small[2];
+      const double crease_large = ev[1] - ev[2];
+      crease_saliency[v] = crease_small;
+      corner_strength[v] = small[2];
+      if (!is_bend[v]) continue;
+      const bool sharp = crease_small >= options.sharp_threshold &&
+                         crease_small >= options.concentration * crease_large;
+      const bool corner =
+          small[2] >= options.corner_threshold_small && small[2] >= options.concentration * ev[2];
+      if (!sharp && !corner) continue;
+      sharp_candidate[v] = 1;
+      corner_candidate[v] = corner;
     }
   });
 
-  // Non-maximum suppression: a corner is the strongest candidate within sigma; the others keep
-  // the class given above (sharp: they sit on the creases that meet at the corner).
-  std::vector<Index> candidates;
-  for (std::size_t v = 0; v < n; ++v)
-    if (corner_candidate[v]) candidates.push_back(static_cast<Index>(v));
-  Neighbourhood neighbourhood(mesh, adjacency, faces, sigma);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, candidates.size(), 16), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      const Index v = candidates[i];
-      const double strength = result.eigenvalues[v][2];
-      const Scratch& s = neighbourhood.gather(v);
-      const bool is_max = std::none_of(s.queue.begin(), s.queue.end(), [&](Index u) {
-        if (u == v || !corner_candidate[u]) return false;
-        const double other = result.eigenvalues[u][2];
-        return other > strength || (other == strength && u < v);
-      });
-      if (is_max) result.classes[v] = VertexClass::Corner;
-    }
-  });
-
+  if (scale_aware) {
+    // Thinning across the crease: a sharp vertex has the largest small-scale crease saliency
+    // among its M_sub neighbours lying across the crease direction (more than 60 degrees off
+    // it). Corner candidates stay sharp at least.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
+      for (std::size_t v = range.begin(); v != range.end(); ++v) {
+        if (!sharp_candidate[v]) continue;
+        bool keep = corner_candidate[v] != 0;
+        if (!keep) {
+          const Vec3 along = crease_direction(tensors.small[v]);
+          const Vec3& p = mesh.positions[v];
+          keep = std::none_of(adjacency.neighbors(static_cast<Index>(v)).begin(),
+                              adjacency.neighbors(static_cast<Index>(v)).end(), [&](Index u) {
+                                const Vec3 d = mesh.positions[u] - p;
+                                return std::abs(d.dot(along)) < 0.5 * d.norm() &&
+                                       crease_saliency[u] > crease_saliency[v];
+                              });
+        }
+        if (keep) result.classes[v] = VertexClass::Sharp;
+      }
+    });
+  }
+  keep_strongest_corners(mesh, adjacency, faces, sigma, corner_candidate, corner_strength, result);
   for (VertexClass c : result.classes) ++result.counts[static_cast<std::size_t>(c)];
   return result;
 }
@@ -287,12 +410,12 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   const double sigma = resolve_sigma(options, bounding_box(mesh.positions).diagonal());
   const SubdividedMesh vote =
       subdivide_midpoint(mesh, {.mode = SubdivisionMode::Auto,
-                                .max_edge_length = kVoteEdgeFraction * sigma,
+                                .max_edge_length = vote_edge_length(options, sigma),
                                 .cancel = options.cancel});
   const VertexAdjacency vote_adjacency(vote.mesh);
   Classification c = classify_vertices(
       mesh, adjacency,
-      vote_tensors(vote.mesh, vote_adjacency, mesh.positions.size(), sigma, options.cancel), sigma,
+      vote_tensors(vote.mesh, vote_adjacency, mesh.positions.size(), sigma, options), sigma,
       options);
   c.vote_vertices = vote.mesh.positions.size();
   return c;

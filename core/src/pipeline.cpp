@@ -3,11 +3,14 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <string>
 
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_topology.h"
+#include "bluenoise/radius.h"
 
 namespace bluenoise {
 namespace {
@@ -75,6 +78,52 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& opti
 
 namespace {
 
+/// What sample_to_count() returns: the samples and the first pass's count.
+struct CountedSampling : SamplingResult {
+  std::size_t first_pass_samples = 0;
+};
+
+/// Approximate mode with the default alpha: alpha is chosen so that the radius field's expected
+/// count is N (radius.h), and while the pass lands further than kCountTolerance from N it is
+/// redone at a corrected alpha (at most kCountCorrections times). An explicit alpha, and exact
+/// mode, sample once at the given (or calibrated) alpha. `sampling.alpha` returns the alpha
+/// used.
+CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& adjacency,
+                                const Classification& classification, double area,
+                                bool explicit_alpha, SamplingOptions& sampling) {
+  const bool normalise = !explicit_alpha && sampling.count == CountMode::Approximate;
+  const auto target = static_cast<double>(sampling.target_samples);
+  CountModel model;
+  if (normalise) {
+    model = count_model(sub, adjacency, classification, sampling.c, area, sampling.target_samples);
+    sampling.alpha = alpha_for_count(model, target);
+  }
+  CountedSampling result;
+  static_cast<SamplingResult&>(result) = sample_surface(sub, adjacency, classification, sampling);
+  result.first_pass_samples = result.samples.size();
+  // Corrections: the count behaves like alpha^-p; p from the model for the first correction,
+  // from the two measured passes for the second.
+  double previous_alpha = 0.0;
+  std::size_t previous_count = 0;
+  for (int correction = 0; normalise && correction < kCountCorrections; ++correction) {
+    const std::size_t count = result.samples.size();
+    if (std::abs(static_cast<double>(count) / target - 1.0) <= kCountTolerance) break;
+    double p = model.exponent(sampling.alpha);
+    if (previous_count > 0 && previous_count != count && previous_alpha != sampling.alpha)
+      p = std::clamp(std::log(static_cast<double>(previous_count) / static_cast<double>(count)) /
+                         std::log(sampling.alpha / previous_alpha),
+                     0.5, 3.0);
+    previous_alpha = sampling.alpha;
+    previous_count = count;
+    sampling.alpha *= std::pow(static_cast<double>(count) / target, 1.0 / p);
+    const std::size_t trials = result.trials, passes = result.passes;
+    static_cast<SamplingResult&>(result) = sample_surface(sub, adjacency, classification, sampling);
+    result.trials += trials;
+    result.passes += passes;
+  }
+  return result;
+}
+
 PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& requested) {
   PipelineOptions options = requested;
   if (!(options.sampling.alpha > 0.0))
@@ -94,15 +143,17 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
                                  .max_vertices = options.max_subdivided_vertices,
                                  .cancel = options.sampling.cancel};
   options.classification.cancel = options.sampling.cancel;
+  // R_min at the calibrated alpha: it sets h_sub and the voting scale (classification.h).
+  const double r_min =
+      minimum_radius(report.area, options.sampling.target_samples, options.sampling.alpha);
   if (options.subdivision == SubdivisionMode::Auto) {
-    const double r_min =
-        minimum_radius(report.area, options.sampling.target_samples, options.sampling.alpha);
     sub_options.max_edge_length = options.auto_edge_fraction * r_min;
     report.h_sub = sub_options.max_edge_length;
   }
   const bool classify = options.features == FeatureMode::Classify;
+  if (!(options.classification.r_min > 0.0)) options.classification.r_min = r_min;
   const double sigma = classify ? resolve_sigma(options.classification, report.bbox_diagonal) : 0;
-  const double h_vote = kVoteEdgeFraction * sigma;
+  const double h_vote = vote_edge_length(options.classification, sigma);
 
   // When M_sub is finer than the vote mesh, build the vote mesh first and refine it into M_sub:
   // the tensors are then integrated once at the vote resolution and interpolated to the new
@@ -129,9 +180,8 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
     classification = uniform_classification(sub.mesh.positions.size());
   } else if (vote_first) {
     const VertexAdjacency vote_adjacency(vote.mesh);
-    std::vector<Eigen::Matrix3d> tensors =
-        vote_tensors(vote.mesh, vote_adjacency, vote.mesh.positions.size(), sigma,
-                     options.classification.cancel);
+    VoteTensors tensors = vote_tensors(vote.mesh, vote_adjacency, vote.mesh.positions.size(), sigma,
+                                       options.classification);
     interpolate_tensors(tensors, sub.parents);
     classification = classify_vertices(sub.mesh, adjacency, tensors, sigma, options.classification);
     classification.vote_vertices = vote.mesh.positions.size();
@@ -144,9 +194,12 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   report.timings.classify = clock.lap();
   finish_stage(options, "classify", report.timings.classify);
 
-  SamplingResult sampled = sample_surface(sub.mesh, adjacency, classification, options.sampling);
+  CountedSampling sampled = sample_to_count(sub.mesh, adjacency, classification, report.area,
+                                            requested.sampling.alpha > 0.0, options.sampling);
+  report.options.sampling.alpha = options.sampling.alpha;
   report.timings.sample = clock.lap();
   if (options.on_stage) options.on_stage("sample", report.timings.sample);
+  report.first_pass_samples = sampled.first_pass_samples;
   report.r_min = sampled.r_min;
   report.sample_classes = sampled.counts;
   report.samples = sampled.samples.size();

@@ -173,21 +173,6 @@ Vec3 vertex_normal(const TriangleMesh& mesh, const VertexAdjacency& adjacency, I
 
 }  // namespace
 
-double minimum_radius(double area, std::size_t n, double alpha) {
-  return alpha * std::sqrt(area / (std::numbers::pi * static_cast<double>(n)));
-}
-
-std::vector<double> vertex_radii(const Classification& classification, double r_min,
-                                 const SamplingOptions& options) {
-  std::vector<double> radii(classification.classes.size());
-  for (std::size_t v = 0; v < radii.size(); ++v) {
-    const double c = options.c[static_cast<std::size_t>(classification.classes[v])];
-    const auto& ev = classification.eigenvalues[v];
-    radii[v] = r_min * (std::exp(c * ev[1]) + std::exp(c * ev[2]));
-  }
-  return radii;
-}
-
 SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                               const Classification& classification,
                               const SamplingOptions& options) {
@@ -201,7 +186,7 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
                                       " vertices; use a finer --subdivision");
   SamplingResult result;
   result.r_min = minimum_radius(surface_area(mesh), target, options.alpha);
-  const std::vector<double> radii = vertex_radii(classification, result.r_min, options);
+  const std::vector<double> radii = vertex_radii(classification, result.r_min, options.c);
   const std::vector<Index> order = candidate_order(classification, options.seed);
   GeodesicSearch search(mesh, adjacency, options.geodesic);
   std::vector<std::uint8_t> taken(n_vertices, 0);

@@ -37,6 +37,7 @@ struct SampleArgs {
   std::uint64_t seed = 0;
   bool exact = false;
   bool uniform = false;
+  std::string classifier = "scale-aware";
   std::string report;
   std::string geodesic = "fmm";
   std::string subdivision = "auto";
@@ -76,6 +77,7 @@ int run_sample(const SampleArgs& args) {
   options.sampling.geodesic = args.geodesic == "dijkstra" ? Geodesic::Dijkstra : Geodesic::Fmm;
   options.sampling.alpha = args.alpha;
   options.features = args.uniform ? FeatureMode::Uniform : FeatureMode::Classify;
+  if (args.classifier == "paper") options.classification = paper_classification();
   parse_subdivision(args.subdivision, options);
   options.triangulate = !args.mesh_out.empty();
   if (options.triangulate) {
@@ -179,6 +181,11 @@ int run_command_line(int argc, char** argv) {
   sample_cmd->add_option("--seed", sample.seed, "Random seed (same seed: same bytes)");
   sample_cmd->add_flag("--exact", sample.exact, "Exactly N samples");
   sample_cmd->add_flag("--uniform", sample.uniform, "No classification: constant radius");
+  sample_cmd
+      ->add_option("--classifier", sample.classifier,
+                   "scale-aware (default: voting scales tied to R_min) or paper (sigma = 1% of "
+                   "the diagonal, the paper's thresholds); docs/classification.md")
+      ->check(CLI::IsMember({"scale-aware", "paper"}));
   sample_cmd->add_option("--mesh-out", sample.mesh_out,
                          "Also triangulate the samples into this mesh (.ply, .obj or .off)");
   sample_cmd

@@ -92,6 +92,9 @@ struct SamplingReport {
   std::size_t samples = 0;
   std::size_t trials = 0;
   std::size_t passes = 0;
+  /// Samples of the first dart-throwing pass; approximate mode with the default alpha redoes
+  /// the pass once when this is further than kCountTolerance from N (radius.h).
+  std::size_t first_pass_samples = 0;
   std::size_t inserted = 0;
   double radius_scale = 1.0;
   StageTimings timings;

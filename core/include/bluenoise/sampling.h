@@ -13,6 +13,7 @@
 #include "bluenoise/geodesic.h"
 #include "bluenoise/mesh.h"
 #include "bluenoise/mesh_topology.h"
+#include "bluenoise/radius.h"
 
 namespace bluenoise {
 
@@ -52,12 +53,7 @@ struct SamplingResult {
   std::array<std::size_t, 3> counts{};  ///< samples per class
 };
 
-/// R_min = alpha * sqrt(area / (pi * n)).
-[[nodiscard]] double minimum_radius(double area, std::size_t n, double alpha);
-
-/// R(v) = R_min (exp(C_max lambda2) + exp(C_min lambda3)), C by the vertex class.
-[[nodiscard]] std::vector<double> vertex_radii(const Classification& classification, double r_min,
-                                               const SamplingOptions& options);
+/// (minimum_radius() and vertex_radii(), the radius field, are in radius.h.)
 
 /// Dart throwing on the vertices of `mesh` (M_sub): corners, then sharp, then smooth vertices,
 /// each class in a random order drawn from the seed. Two samples s, t are at least

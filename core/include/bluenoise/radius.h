@@ -1,0 +1,66 @@
+// SPDX-License-Identifier: MIT
+// The sample radius field (paper section 5) and its normalisation so that one approximate
+// dart-throwing pass lands near the requested count N (docs/classification.md, "Counts").
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include "bluenoise/classification.h"
+#include "bluenoise/mesh.h"
+#include "bluenoise/mesh_topology.h"
+
+namespace bluenoise {
+
+/// R_min = alpha * sqrt(area / (pi * n)).
+[[nodiscard]] double minimum_radius(double area, std::size_t n, double alpha);
+
+/// R(v) = R_min (exp(C lambda2) + exp(C lambda3)), C = c[class of v] (the paper's C_min = C_max).
+[[nodiscard]] std::vector<double> vertex_radii(const Classification& classification, double r_min,
+                                               const std::array<double, 3>& c);
+
+/// Packing constants of a maximal dart-throwing pass, measured once by
+/// bench/run_count_calibration.sh on generated shapes (and kept here, in one place):
+///  - 2D: a region of area A where the conflict radius is R receives kAreaPacking * A / R^2
+///    samples;
+///  - 1D: a crease of length L with radius R receives kLengthPacking * L / R samples.
+/// Every corner is one sample.
+inline constexpr double kAreaPacking = 0.66;
+inline constexpr double kLengthPacking = 0.75;
+
+/// Expected count of one approximate pass as a function of alpha, for the radius field
+/// alpha * sqrt(|M| / (pi N)) * f(v): E(alpha) = area_term / alpha^2 + length_term / alpha +
+/// corners. Smooth vertices contribute their area (a third of their faces'), sharp vertices
+/// their share of crease length (half of their edges to other feature vertices).
+struct CountModel {
+  double area_term = 0.0;
+  double length_term = 0.0;
+  double corners = 0.0;
+  [[nodiscard]] double expected(double alpha) const {
+    return area_term / (alpha * alpha) + length_term / alpha + corners;
+  }
+  /// -d log(E - corners) / d log(alpha): between 1 (creases only) and 2 (area only).
+  [[nodiscard]] double exponent(double alpha) const {
+    const double a = area_term / (alpha * alpha), b = length_term / alpha;
+    return a + b > 0.0 ? (2.0 * a + b) / (a + b) : 2.0;
+  }
+};
+
+[[nodiscard]] CountModel count_model(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                                     const Classification& classification,
+                                     const std::array<double, 3>& c, double area,
+                                     std::size_t target);
+
+/// The alpha with model.expected(alpha) = target (the positive root of the quadratic in
+/// 1 / alpha). When the corners alone reach the target, the alpha of the area and length terms
+/// giving one sample.
+[[nodiscard]] double alpha_for_count(const CountModel& model, double target);
+
+/// Approximate mode with the default alpha redoes the pass, at most kCountCorrections times,
+/// while it lands further than kCountTolerance from N: alpha *= (count / N)^(1/p), with p from
+/// CountModel::exponent() the first time and from the last two passes the second time.
+inline constexpr double kCountTolerance = 0.03;
+inline constexpr int kCountCorrections = 2;
+
+}  // namespace bluenoise
