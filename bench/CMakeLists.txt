@@ -30,3 +30,9 @@ target_link_libraries(bluenoise-remesh PRIVATE bluenoise::core bluenoise::servic
 # the unit of bench/run_stage_times.sh; see docs/performance.md.
 add_executable(bluenoise-floor floor_main.cpp)
 target_link_libraries(bluenoise-floor PRIVATE bluenoise::core TBB::tbb bluenoise_flags)
+
+# bluenoise-classification INPUT N...: class shares, crease precision/recall, count error per N
+# (scale-aware classification, docs/classification.md); see run_classification.sh.
+add_executable(bluenoise-classification classification_main.cpp)
+target_link_libraries(bluenoise-classification PRIVATE bluenoise::core TBB::tbb CLI11::CLI11
+                      bluenoise_flags)

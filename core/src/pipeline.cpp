@@ -3,11 +3,14 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <string>
 
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_topology.h"
+#include "bluenoise/radius.h"
 
 namespace bluenoise {
 namespace {
@@ -74,12 +77,63 @@ PipelineResult sample_mesh(const TriangleMesh& mesh, const PipelineOptions& opti
 
 namespace {
 
-PipelineOptions resolved(const PipelineOptions& requested) {
+/// What sample_to_count() returns: the samples and the first pass's count.
+struct CountedSampling : SamplingResult {
+  std::size_t first_pass_samples = 0;
+};
+
+/// Approximate mode with the default alpha: alpha is chosen so that the radius field's expected
+/// count is N (radius.h), and while the pass lands further than kCountTolerance from N it is
+/// redone at a corrected alpha (at most kCountCorrections times). An explicit alpha, and exact
+/// mode, sample once at the given (or calibrated) alpha. `sampling.alpha` returns the alpha
+/// used.
+CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& adjacency,
+                                const Classification& classification, double area,
+                                bool explicit_alpha, SamplingOptions& sampling) {
+  const bool normalise = !explicit_alpha && sampling.count == CountMode::Approximate;
+  const auto target = static_cast<double>(sampling.target_samples);
+  CountModel model;
+  if (normalise) {
+    model = count_model(sub, adjacency, classification, sampling.c, area, sampling.target_samples);
+    sampling.alpha = alpha_for_count(model, target);
+  }
+  CountedSampling result;
+  static_cast<SamplingResult&>(result) = sample_surface(sub, adjacency, classification, sampling);
+  result.first_pass_samples = result.samples.size();
+  // Corrections: the count behaves like alpha^-p; p from the model for the first correction,
+  // from the two measured passes for the second.
+  double previous_alpha = 0.0;
+  std::size_t previous_count = 0;
+  for (int correction = 0; normalise && correction < kCountCorrections; ++correction) {
+    const std::size_t count = result.samples.size();
+    if (std::abs(static_cast<double>(count) / target - 1.0) <= kCountTolerance) break;
+    double p = model.exponent(sampling.alpha);
+    if (previous_count > 0 && previous_count != count && previous_alpha != sampling.alpha)
+      p = std::clamp(std::log(static_cast<double>(previous_count) / static_cast<double>(count)) /
+                         std::log(sampling.alpha / previous_alpha),
+                     0.5, 3.0);
+    previous_alpha = sampling.alpha;
+    previous_count = count;
+    sampling.alpha *= std::pow(static_cast<double>(count) / target, 1.0 / p);
+    const std::size_t trials = result.trials, passes = result.passes;
+    static_cast<SamplingResult&>(result) = sample_surface(sub, adjacency, classification, sampling);
+    result.trials += trials;
+    result.passes += passes;
+  }
+  return result;
+}
+
+/// The options with the defaults filled in: alpha for the feature mode, and R_min at that alpha,
+/// which sets the voting scale (classification.h).
+PipelineOptions resolved(const PipelineOptions& requested, double area) {
   PipelineOptions options = requested;
   if (!(options.sampling.alpha > 0.0))
     options.sampling.alpha =
         options.features == FeatureMode::Uniform ? kDefaultUniformAlpha : kDefaultAlpha;
   options.classification.cancel = options.sampling.cancel;
+  if (!(options.classification.r_min > 0.0))
+    options.classification.r_min =
+        minimum_radius(area, options.sampling.target_samples, options.sampling.alpha);
   return options;
 }
 
@@ -98,7 +152,7 @@ SamplingMeshes build_meshes(const TriangleMesh& mesh, const PipelineOptions& opt
   }
   const bool classify = options.features == FeatureMode::Classify;
   out.sigma = classify ? resolve_sigma(options.classification, bbox_diagonal) : 0;
-  const double h_vote = kVoteEdgeFraction * out.sigma;
+  const double h_vote = vote_edge_length(options.classification, out.sigma);
 
   // When M_sub is finer than the vote mesh, build the vote mesh first and refine it into M_sub:
   // the tensors are then integrated once at the vote resolution and interpolated to the new
@@ -116,11 +170,12 @@ SamplingMeshes build_meshes(const TriangleMesh& mesh, const PipelineOptions& opt
 }
 
 PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& requested) {
-  const PipelineOptions options = resolved(requested);
+  const double area = surface_area(mesh);
+  PipelineOptions options = resolved(requested, area);
   PipelineResult result;
   SamplingReport& report = result.report;
   report.options = options;
-  report.area = surface_area(mesh);
+  report.area = area;
   report.bbox_diagonal = bounding_box(mesh.positions).diagonal();
   if (!(report.area > 0.0))
     throw Error(ErrorCode::InvalidInput, "the mesh has zero area: nothing to sample");
@@ -143,15 +198,14 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
     classification = uniform_classification(sub.mesh.positions.size());
   } else if (meshes.vote) {
     const SubdividedMesh& vote = *meshes.vote;
-    std::vector<Eigen::Matrix3d> tensors;
+    VoteTensors tensors;
     {
       const VertexAdjacency vote_adjacency(vote.mesh);
       tensors = vote_tensors(vote.mesh, vote_adjacency, vote.mesh.positions.size(), sigma,
-                             options.classification.cancel);
+                             options.classification);
     }
     const std::size_t vote_vertices = vote.mesh.positions.size();
     meshes.vote.reset();  // its tensors are all classification needs from it
-    tensors.reserve(tensors.size() + sub.parents.size());  // one allocation, no doubling
     interpolate_tensors(tensors, sub.parents);
     release(sub.parents);  // nothing after the tensor interpolation reads them
     classification = classify_vertices(sub.mesh, adjacency, tensors, sigma, options.classification);
@@ -166,9 +220,12 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   report.timings.classify = clock.lap();
   finish_stage(options, "classify", report.timings.classify);
 
-  SamplingResult sampled = sample_surface(sub.mesh, adjacency, classification, options.sampling);
+  CountedSampling sampled = sample_to_count(sub.mesh, adjacency, classification, report.area,
+                                            requested.sampling.alpha > 0.0, options.sampling);
+  report.options.sampling.alpha = options.sampling.alpha;
   report.timings.sample = clock.lap();
   if (options.on_stage) options.on_stage("sample", report.timings.sample);
+  report.first_pass_samples = sampled.first_pass_samples;
   report.r_min = sampled.r_min;
   report.sample_classes = sampled.counts;
   report.samples = sampled.samples.size();
@@ -200,8 +257,8 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
 }  // namespace
 
 SamplingMeshes build_sampling_meshes(const TriangleMesh& mesh, const PipelineOptions& options) {
-  return build_meshes(mesh, resolved(options), surface_area(mesh),
-                      bounding_box(mesh.positions).diagonal());
+  const double area = surface_area(mesh);
+  return build_meshes(mesh, resolved(options, area), area, bounding_box(mesh.positions).diagonal());
 }
 
 PipelineResult sample_loaded(const LoadedMesh& loaded, const std::string& name, double load_ms,
