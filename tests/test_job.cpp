@@ -943,3 +943,115 @@ TEST(JobSchema, ExamplesAreValidJobs) {
 
 }  // namespace
 }  // namespace bluenoise::service
+
+// ---- Bytes after the JSON, over-long names, numbers in messages, the memory estimate --------
+
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
+
+#include <sstream>
+
+#include "bluenoise/service/event_log.h"
+#include "bluenoise/service/job_runner.h"
+#include "bluenoise/shapes.h"
+
+namespace bluenoise::service {
+namespace {
+
+FailureKind kind_of_parse(const std::string& bytes, std::string* message = nullptr) {
+  try {
+    (void)parse_job(bytes, "job-1.json", JobLimits{});
+  } catch (const JobError& e) {
+    if (message) *message = e.what();
+    return e.kind();
+  }
+  return FailureKind::Internal;  // accepted
+}
+
+std::string job_with_samples(const std::string& samples, const std::string& n = "100") {
+  return R"({"schema_version": 1, "job_id": "job-1", "input": {"mesh": "m.off"},
+    "sampling": {"target_samples": )" +
+         n + R"(}, "outputs": {"samples": ")" + samples + R"("}})";
+}
+
+TEST(JobHardening, ValidJsonFollowedByNulAndGarbageIsNotAJob) {
+  ASSERT_EQ(kind_of_parse(job_with_samples("a.ply")), FailureKind::Internal)
+      << "the base job is valid";
+  std::string bytes = job_with_samples("a.ply");
+  bytes.push_back('\0');
+  bytes += "garbage";
+  EXPECT_EQ(kind_of_parse(bytes), FailureKind::NotAJob);
+}
+
+TEST(JobHardening, OutputNameComponentOverNameMaxIsABadJob) {
+  std::string message;
+  EXPECT_EQ(kind_of_parse(job_with_samples("dir/" + std::string(256, 'x') + ".ply"), &message),
+            FailureKind::BadJob);
+  EXPECT_NE(message.find("255"), std::string::npos) << message;
+  EXPECT_EQ(kind_of_parse(job_with_samples("dir/" + std::string(251, 'x') + ".ply")),
+            FailureKind::Internal)
+      << "255 bytes is still a valid name";
+}
+
+TEST(EventLogText, ControlCharactersInFieldsAreEscaped) {
+  std::ostringstream lines;
+  EventLog log(LogFormat::Text, "info",
+               std::make_shared<spdlog::logger>(
+                   "t", std::make_shared<spdlog::sinks::ostream_sink_mt>(lines)));
+  log.info("job_failed", {{"job", "evil\n2026-01-01T00:00:00.000Z info job_committed x=1\t\x01"}});
+  const std::string text = lines.str();
+  ASSERT_FALSE(text.empty());
+  EXPECT_EQ(text.find('\n'), text.size() - 1) << "one line: " << text;
+  EXPECT_NE(text.find("evil\\n2026"), std::string::npos) << text;
+  EXPECT_NE(text.find("\\t\\x01"), std::string::npos) << text;
+}
+
+TEST(MemoryEstimate, TracksTheRealSubdividedMeshAndUsesTheEdgeFraction) {
+  const TriangleMesh cube = make_shape("cube");
+  PipelineOptions options;
+  options.sampling.target_samples = 500;
+  const PipelineResult run = sample_mesh(cube, options);
+  const double real = static_cast<double>(run.report.subdivided_vertices) * kBytesPerSubVertex;
+  const double estimate = estimate_memory_bytes(cube, options);
+  // Midpoint splits jump by 4x steps: the estimate is an upper bound within that step.
+  EXPECT_GE(estimate, 0.9 * real);
+  EXPECT_LE(estimate, 4.0 * real);
+  // The estimate follows auto_edge_fraction (1/h^2): half the fraction, 4x the estimate.
+  PipelineOptions finer = options;
+  finer.auto_edge_fraction = options.auto_edge_fraction / 2.0;
+  EXPECT_NEAR(estimate_memory_bytes(cube, finer) / estimate, 4.0, 0.1);
+}
+
+TEST(MemoryEstimate, TenMillionSamplesOnACubeAreRefusedBeforeAllocating) {
+  const TriangleMesh cube = make_shape("cube");
+  PipelineOptions options;
+  options.sampling.target_samples = 10'000'000;
+  try {
+    check_memory_limit(cube, options, std::uint64_t{8} << 30, "cube.json");
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::Usage);
+    const std::string message = e.what();
+    EXPECT_NE(message.find("max_memory_bytes"), std::string::npos) << message;
+    EXPECT_NE(message.find("8589934592"), std::string::npos) << message;
+  }
+  options.sampling.target_samples = 1000;
+  EXPECT_NO_THROW(check_memory_limit(cube, options, std::uint64_t{8} << 30, "cube.json"));
+  EXPECT_GT(default_max_memory_bytes(), 0u);
+}
+
+TEST(MemoryEstimate, SampleCommandObeysMaxMemory) {
+  const std::filesystem::path dir = bluenoise::testing::fresh_temp_dir("job-memory");
+  ASSERT_EQ(bluenoise::testing::run_bluenoise("generate cube -o " + (dir / "cube.ply").string())
+                .exit_code,
+            0);
+  const bluenoise::testing::CommandResult r = bluenoise::testing::run_bluenoise(
+      "sample " + (dir / "cube.ply").string() + " -n 10000000 --max-memory 1000000000 -o " +
+      (dir / "o.ply").string());
+  EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("max_memory_bytes"), std::string::npos) << r.stderr_text;
+  EXPECT_FALSE(std::filesystem::exists(dir / "o.ply"));
+}
+
+}  // namespace
+}  // namespace bluenoise::service

@@ -42,6 +42,23 @@ bool ends_with_ply(std::string_view path) {
   return suffix == ".ply";
 }
 
+/// An output name component over NAME_MAX can never be created: refused before any work (bad
+/// job), not retried for ever.
+void check_output_name_lengths(std::string_view path, std::string_view source,
+                               std::string_view field) {
+  std::size_t begin = 0;
+  while (begin <= path.size()) {
+    const std::size_t end = std::min(path.find('/', begin), path.size());
+    const std::string_view component = path.substr(begin, end - begin);
+    if (component.size() > kMaxNameBytes)
+      throw JobError(FailureKind::BadJob,
+                     std::string(source) + ": " + std::string(field) + " has a component of " +
+                         std::to_string(component.size()) + " bytes, over the " +
+                         std::to_string(kMaxNameBytes) + "-byte limit of a file name");
+    begin = end + 1;
+  }
+}
+
 }  // namespace
 
 std::optional<std::string> job_id_from_file_name(std::string_view file_name) {
@@ -76,12 +93,6 @@ void check_relative_path(std::string_view path, std::string_view source, std::st
       fail("must not have empty components ('//' or a trailing '/'): '" + shown(path) + "'");
     if (component == "." || component == "..")
       fail("must not have '.' or '..' components: '" + shown(path) + "'");
-    if (component.size() > kMaxNameBytes) {
-      // No file system can hold such a name (NAME_MAX): refused before any work, not retried.
-      fail("has a component of " + std::to_string(component.size()) + " bytes, over the " +
-           std::to_string(kMaxNameBytes) + "-byte limit of a file name: '" +
-           shown(component.substr(0, 40)) + "...'");
-    }
     if (end == path.size()) break;
     begin = end + 1;
   }
@@ -167,12 +178,14 @@ JobSpec parse_job(std::string_view bytes, std::string_view file_name, const JobL
     outputs.allow_only({"samples", "mesh", "mesh_relax", "ascii"});
     job.samples_out = outputs.string("samples");
     check_relative_path(job.samples_out, source, "outputs.samples");
+    check_output_name_lengths(job.samples_out, source, "outputs.samples");
     if (!ends_with_ply(job.samples_out))
       outputs.fail("samples", "must end in \".ply\" (samples are written as PLY), not " +
                                   describe_value(json(job.samples_out)));
     job.mesh_out = outputs.optional_string("mesh").value_or("");
     if (outputs.has("mesh")) {
       check_relative_path(job.mesh_out, source, "outputs.mesh");
+      check_output_name_lengths(job.mesh_out, source, "outputs.mesh");
       if (job.mesh_out == job.samples_out) outputs.fail("mesh", "must differ from outputs.samples");
       if (!output_mesh_format(job.mesh_out))
         outputs.fail("mesh", "must end in \".ply\", \".obj\" or \".off\", not " +

@@ -197,7 +197,11 @@ std::string describe_value(const nlohmann::json& value) {
   if (value.is_array()) return "an array";
   if (value.is_binary()) return "binary data";
   // Floating-point numbers in their shortest form (1e+12, 1e-09), not dump()'s fixed digits.
-  if (value.is_number_float()) return fmt::format("{}", value.get<double>());
+  if (value.is_number_float()) {
+    std::string text = fmt::format("{}", value.get<double>());
+    if (text.find_first_of(".en") == std::string::npos) text += ".0";  // 1.0 stays a float
+    return text;
+  }
   return truncated(value.dump(-1, ' ', false, json::error_handler_t::replace), kMaxShown);
 }
 
