@@ -115,6 +115,8 @@ void Scheduler::start() {
 void Scheduler::stop() {
   write_status("stopped");
   if (fs_.list(spool_.claimed(instance())).empty()) fs_.remove(spool_.claimed(instance()));
+  // A clean exit leaves nothing in instances/: healthcheck then finds no running instance.
+  fs_.remove(spool_.instance_status_file(instance()));
   fs_.remove(spool_.lock_file(instance()));
   lock_.reset();
   log_.info("instance_stopped", {{"instance", instance()}});

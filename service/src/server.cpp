@@ -363,7 +363,7 @@ int healthcheck(const std::string& spool, const std::string& instance) {
     const std::string state = status.value("state", "");
     if (instance.empty() && state == "stopped") continue;  // left cleanly: not part of it
     if (const std::string problem = instance_problem(status, now); !problem.empty()) {
-      std::printf("unhealthy: instance %s: %s\n", name.c_str(), problem.c_str());
+      std::printf("unhealthy: %s (instance %s)\n", problem.c_str(), name.c_str());
       return 1;
     }
     ++live;
