@@ -123,7 +123,8 @@ void Scheduler::stop() {
 }
 
 void Scheduler::sweep_temp_files() {
-  for (const std::string& dir : {spool_.root(), spool_.results(), spool_.inbox()})
+  for (const std::string& dir :
+       {spool_.root(), spool_.results(), spool_.inbox(), spool_.owners(), spool_.instances()})
     for (const DirEntry& e : fs_.list(dir))
       if (e.kind == EntryKind::Regular && is_temp_file(e.name)) fs_.remove(join(dir, e.name));
 }
