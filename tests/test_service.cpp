@@ -366,8 +366,8 @@ TEST(Service, ACommittedJobDroppedAgainIsNotRunTwice) {
   h.submit(make_job("once", "cube.ply", 100, 2));
   ASSERT_TRUE(h.wait_for(
       [&] {
-        return h.log_has("job_recovered", "once.json") &&
-               h.locations("once.json") == Strings{"done"};
+        // Kept: the original in done/; the copy is rejected as duplicate_job under its own name.
+        return h.log_has("job_failed", "once.json") && h.locations("once.json") == Strings{"done"};
       },
       30, "the second once.json to be settled without running"));
   EXPECT_EQ(read_file(h.result_path("once.json")), result);
