@@ -115,13 +115,16 @@ void Scheduler::start() {
 void Scheduler::stop() {
   write_status("stopped");
   if (fs_.list(spool_.claimed(instance())).empty()) fs_.remove(spool_.claimed(instance()));
+  // A clean exit leaves nothing in instances/: healthcheck then finds no running instance.
+  fs_.remove(spool_.instance_status_file(instance()));
   fs_.remove(spool_.lock_file(instance()));
   lock_.reset();
   log_.info("instance_stopped", {{"instance", instance()}});
 }
 
 void Scheduler::sweep_temp_files() {
-  for (const std::string& dir : {spool_.root(), spool_.results(), spool_.inbox()})
+  for (const std::string& dir :
+       {spool_.root(), spool_.results(), spool_.inbox(), spool_.owners(), spool_.instances()})
     for (const DirEntry& e : fs_.list(dir))
       if (e.kind == EntryKind::Regular && is_temp_file(e.name)) fs_.remove(join(dir, e.name));
 }
