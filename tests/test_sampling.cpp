@@ -59,7 +59,7 @@ std::vector<double> reference_dijkstra(const TriangleMesh& m, Index source, doub
 /// R(v) per M_sub vertex, with each sample's radius as the sampler reports it.
 std::vector<double> radii_of(const SampledShape& s, const SamplingResult& r,
                              const SamplingOptions& o) {
-  auto radii = vertex_radii(s.classification, r.r_min, o);
+  auto radii = vertex_radii(s.classification, r.r_min, o.c);
   for (std::size_t i = 0; i < r.vertices.size(); ++i) radii[r.vertices[i]] = r.samples.radii[i];
   return radii;
 }
