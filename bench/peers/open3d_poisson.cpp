@@ -16,12 +16,12 @@
 // the ratio and the number of OS threads of the process after sampling.
 
 #include <omp.h>
-#include <sys/resource.h>
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/geometry/TriangleMesh.h>
 #include <open3d/io/TriangleMeshIO.h>
 #include <open3d/utility/Logging.h>
 #include <open3d/utility/Random.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
