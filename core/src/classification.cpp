@@ -379,9 +379,11 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   });
 
   if (scale_aware) {
-    // Thinning across the crease: a sharp vertex has the largest small-scale crease saliency
-    // among its M_sub neighbours lying across the crease direction (more than 60 degrees off
-    // it). Corner candidates stay sharp at least.
+    // Thinning across the crease (non-maximum suppression among the candidates): a sharp vertex
+    // has the largest small-scale crease saliency among the candidate M_sub neighbours lying
+    // across the crease direction (more than 60 degrees off it). Only candidates compete, so a
+    // maximum inside a flat facet of a fillet (not a bend of M_sub) does not suppress the bend
+    // vertices beside it. Corner candidates stay sharp at least.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
       for (std::size_t v = range.begin(); v != range.end(); ++v) {
         if (!sharp_candidate[v]) continue;
@@ -392,7 +394,8 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
           keep = std::none_of(adjacency.neighbors(static_cast<Index>(v)).begin(),
                               adjacency.neighbors(static_cast<Index>(v)).end(), [&](Index u) {
                                 const Vec3 d = mesh.positions[u] - p;
-                                return std::abs(d.dot(along)) < 0.5 * d.norm() &&
+                                return sharp_candidate[u] &&
+                                       std::abs(d.dot(along)) < 0.5 * d.norm() &&
                                        crease_saliency[u] > crease_saliency[v];
                               });
         }
