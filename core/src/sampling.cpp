@@ -251,7 +251,9 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
     const double ratio =
         insert_farthest(region, radii, target, pass.samples, taken, options.cancel);
     result.inserted = pass.samples.size() - before;
-    result.radius_scale = std::min(scale, ratio);
+    // The smallest key is a quotient chord / max(R); scaling R by it can round one ulp above the
+    // chord, so the written scale stays a relative 1e-12 below it (the rule then holds in double).
+    result.radius_scale = std::min(scale, ratio * (1.0 - 1e-12));
   }
 
   result.vertices = std::move(pass.samples);
