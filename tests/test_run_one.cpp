@@ -371,7 +371,7 @@ TEST_F(RunOne, AResultFileHoldingAnotherJobsResultIsRefused) {
 // A timeout is final (retrying the same job with the same limit cannot help): exit 124, not
 // 75, a committed "timeout" result, and the Kubernetes pod-failure policy stops on it.
 TEST_F(RunOne, ATimeoutExitsWithItsOwnNonRetryableCode) {
-  json job = make_job("slow", "sphere.ply", 400000, 1);
+  json job = make_job("slow", "sphere.ply", 50000, 1);  // far beyond 0.05 s, within memory
   job["limits"] = {{"timeout_s", 0.05}};
   const fs::path job_file = write_job(job);
   CommandResult r = run(quoted(job_file) + roots());

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Triangulation of the samples (issue 3, SPEC 2.7): the guarantees on generated shapes and on
+// Triangulation of the samples (docs/design.md §2.7): the guarantees on generated shapes and on
 // the real meshes, creases and boundaries followed by output edges, the measurements, and the
 // failure at a far too small N. Checks are independent of the library's own verification.
 #include <gtest/gtest.h>
@@ -488,8 +488,12 @@ TEST(Relaxation, FandiskAtThousandKeepsItsCreasesAndImprovesTheTriangles) {
   BLUENOISE_REQUIRE_SHARED_MESHES();
   const auto path = shared_mesh("fandisk.obj");
   const TriangleMesh input = repair_mesh(read_mesh(path).mesh, "fandisk.obj", {}).mesh;
-  const PipelineResult plain = sample_file(path, remesh_options(1000));
-  const PipelineResult r = sample_file(path, relaxed_options(1000, 5));
+  // The paper's classifier: FANDISK's creases as that classifier finds them, the set these
+  // figures were measured on (the remesh's crease following is under test, not the classifier).
+  PipelineOptions plain_options = remesh_options(1000), relaxed = relaxed_options(1000, 5);
+  plain_options.classification = relaxed.classification = paper_classification();
+  const PipelineResult plain = sample_file(path, plain_options);
+  const PipelineResult r = sample_file(path, relaxed);
   expect_guarantees(input, r);
   ASSERT_TRUE(r.report.triangulation && plain.report.triangulation);
   EXPECT_GE(r.report.triangulation->feature_edges, r.report.sample_classes[1]);
@@ -512,7 +516,11 @@ TEST(Triangulation, BeetleWithTwentyOneHolesRemeshesAtTwoThousand) {
 
 TEST(Triangulation, FandiskAtThousandKeepsItsCreases) {
   BLUENOISE_REQUIRE_SHARED_MESHES();
-  const PipelineResult r = sample_file(shared_mesh("fandisk.obj"), remesh_options(1000));
+  // With the paper's classifier every sharp sample lies on a crease chain (the premise of the
+  // count below); the scale-aware default also marks short isolated crease pieces.
+  PipelineOptions options = remesh_options(1000);
+  options.classification = paper_classification();
+  const PipelineResult r = sample_file(shared_mesh("fandisk.obj"), options);
   ASSERT_TRUE(r.report.triangulation.has_value());
   // Every output edge joining two crease samples along a crease is protected: there are at
   // least as many as sharp samples (chains between corners).
