@@ -272,7 +272,7 @@ lines += ["- quality: " + (("run: `%s`" % ("%s MESH POINTS.ply --target %d %s" %
           "on a refined copy of the mesh), coverage = largest geodesic distance from the surface to the "
           "nearest point / spacing (lower is better), corners hit = input corners with a point on them, "
           "largest feature gap = longest stretch of sharp crease without a point / spacing. "
-          "On the CAD part judge ρ geodesic, not ρ Euclidean (SPEC §7). *Own-radius check* (ours only: "
+          "On the CAD part judge ρ geodesic, not ρ Euclidean (docs/design.md §7). *Own-radius check* (ours only: "
           "the PLY carries each sample's radius R(s)) = min over pairs of d_geodesic(s, t) / max(R(s), R(t)) "
           "and the number of pairs below 1 − tolerance; ≥ 1 means a valid Poisson-disk set for its own radii. "
           "ρ measures against a uniform spacing, so it is low by design for the adaptive (classified) sets.", ""]

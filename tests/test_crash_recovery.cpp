@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Crash recovery of `bluenoise serve` on a real spool (SPEC 5, issue 6): the service is made to
+// Crash recovery of `bluenoise serve` on a real spool (docs/design.md §5): the service is made to
 // die at each step of the claim/commit protocol (the test-only BLUENOISE_CRASH_AT switch of
 // service/include/bluenoise/service/crash_point.h), a job that kills the worker every time must
 // end as poison, and a kill -9 soak at random moments must lose and duplicate nothing. After
@@ -246,7 +246,8 @@ void expect_consistent(const ServiceHarness& h, const Strings& names,
     const std::string folder = it == expected.end() ? "done" : it->second;
     // Exactly one place, and it is the terminal folder (inbox/claimed/deferred count too).
     EXPECT_EQ(h.locations(name), Strings{folder});
-    // A result for every terminal job (SPEC 5 and spool.h: rejected ones too), agreeing with it.
+    // A result for every terminal job (docs/design.md §5 and spool.h: rejected ones too), agreeing
+    // with it.
     const json result = h.result(name);
     ASSERT_TRUE(result.is_object()) << "no readable results/" << name;
     const std::string status = folder == "done" ? "succeeded" : folder;

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Faults below the service, on real file systems and real processes (issue 6, items 3 and 4):
+// Faults below the service, on real file systems and real processes:
 // a small tmpfs mounted over the output root or the whole spool (real ENOSPC, and the
 // min_free_bytes floor), write/fsync failures injected with libfiu (fiu-run / fiu-ctrl), and
 // broken meshes (truncated real meshes, NaN/Inf coordinates, over max_input_bytes, replaced
@@ -378,7 +378,7 @@ class ExtraService {
 Strings serve_argv(const ServiceHarness& h) { return serve_command(h.spool(), h.config_path()); }
 
 // A full spool at claim time (claim.json cannot be written) defers the job without counting
-// an attempt, and the service keeps running (SPEC 5: disk full is transient).
+// an attempt, and the service keeps running (docs/design.md §5: disk full is transient).
 TEST(DiskFull, FullSpoolAtClaimDefersTheJobAndTheServiceKeepsRunning) {
   ServiceHarness h("faults-spool-full");
   h.generate_mesh("cube", "cube.ply");
@@ -393,10 +393,10 @@ TEST(DiskFull, FullSpoolAtClaimDefersTheJobAndTheServiceKeepsRunning) {
   ASSERT_LT(free_bytes(h.spool()), 4096u) << "the spool must be full";
   publish(h, staged);
 
-  const bool deferred =
-      h.wait_for([&] { return !events_of(h, "job_deferred", "full.json").empty(); }, 20,
-                 "full.json to be deferred while the spool is full (SPEC 5: disk full is "
-                 "transient), with the service still running");
+  const bool deferred = h.wait_for(
+      [&] { return !events_of(h, "job_deferred", "full.json").empty(); }, 20,
+      "full.json to be deferred while the spool is full (docs/design.md §5: disk full is "
+      "transient), with the service still running");
   EXPECT_EQ(h.terminal_folder("full.json"), "") << "never terminal while the spool is full";
   if (!deferred && !h.alive()) {
     // What the exit costs: a supervisor restarts the service on the still-full spool.
@@ -607,7 +607,7 @@ TEST(InjectedIo, AFailedOutputWriteOrFsyncIsNeverTrustedAndTheRetryRewritesTheFi
 }
 
 // An fsync failure outside a job's own output (the claim's directory fsync) defers that job;
-// the service and the jobs beside it keep going (SPEC 5: I/O errors are transient).
+// the service and the jobs beside it keep going (docs/design.md §5: I/O errors are transient).
 TEST(InjectedIo, AFailedFsyncWhileClaimingDoesNotStopTheService) {
   REQUIRE_LIBFIU();
   ServiceHarness h("faults-fiu-claim");

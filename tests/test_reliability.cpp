@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// `bluenoise serve` under load on a real spool (issue 6, items 6 and 7): an inotify queue that
+// `bluenoise serve` under load on a real spool: an inotify queue that
 // overflows while the service is paused (and the same flood in --poll mode), and three instances
 // sharing one spool, one of them killed while it holds claims. Sizes come from the environment
 // (BLUENOISE_INOTIFY_JOBS, BLUENOISE_MULTI_JOBS) so CI can scale them.

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// `bluenoise serve` as a real process on a real spool (SPEC 5): discovery, claims, commits,
-// bad input of every kind, recovery of dead instances' claims, SIGTERM drain, timeouts,
+// `bluenoise serve` as a real process on a real spool (docs/design.md §5): discovery, claims,
+// commits, bad input of every kind, recovery of dead instances' claims, SIGTERM drain, timeouts,
 // healthcheck, --poll and the JSON log. Every wait has a time limit and fails with the log tail.
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -615,7 +615,7 @@ TEST(Service, HealthcheckFollowsTheServiceState) {
   EXPECT_EQ(run_bluenoise("healthcheck --spool " + quoted(empty)).exit_code, 1);
 }
 
-// SPEC 5 / issue 6: a root service would write outputs as root; it needs --allow-root.
+// docs/design.md §5: a root service would write outputs as root; it needs --allow-root.
 TEST(Service, RefusesToRunAsRootWithoutAllowRoot) {
   if (::geteuid() != 0)
     GTEST_SKIP() << "needs effective UID 0 (the non-root start is covered by every other test "

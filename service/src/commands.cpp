@@ -33,7 +33,7 @@ struct SampleArgs {
   std::string input;
   std::size_t target = 1000;
   std::string output;
-  std::string mesh_out;  ///< --mesh-out: the triangulation of the samples (SPEC 2.7)
+  std::string mesh_out;  ///< --mesh-out: the triangulation of the samples (docs/design.md §2.7)
   int relax = 0;         ///< --relax: relaxation passes of the remesh (0: vertices = samples)
   std::uint64_t seed = 0;
   bool exact = false;
@@ -153,7 +153,7 @@ int run_generate(const std::string& shape, const std::string& output) {
   return 0;
 }
 
-/// Flags shared by `serve` and `run-one` (SPEC 4): a config file and the two roots.
+/// Flags shared by `serve` and `run-one` (docs/design.md §4): a config file and the two roots.
 struct ServiceFlags {
   std::string config;
   std::string input_root;
@@ -236,7 +236,8 @@ int run_command_line(int argc, char** argv) {
   service::ServeOptions serve_options;
   CLI::App* serve_cmd =
       app.add_subcommand("serve", "Process the job files dropped into a spool directory");
-  serve_cmd->add_option("--spool", serve_options.spool, "Spool directory (SPEC 5)")->required();
+  serve_cmd->add_option("--spool", serve_options.spool, "Spool directory (docs/design.md §5)")
+      ->required();
   serve_flags.add_to(*serve_cmd);
   serve_cmd->add_flag("--poll", serve_options.poll, "Discover jobs by rescanning, not inotify");
   serve_cmd->add_flag("--allow-root", serve_options.allow_root,

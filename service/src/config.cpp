@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Service configuration (SPEC 4). Every key, its range and its default are documented in
+// Service configuration (docs/design.md §4). Every key, its range and its default are documented in
 // config/README.md; config/config.schema.json says the same in JSON Schema, and
 // config/service.json holds the defaults of ServiceConfig (tests check all three agree).
 #include "bluenoise/service/config.h"

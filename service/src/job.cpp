@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Job files, schema_version 1 (SPEC 5). config/job.schema.json says the same in JSON Schema;
-// tests/test_job.cpp runs both over one table of good and bad jobs.
+// Job files, schema_version 1 (docs/design.md §5). config/job.schema.json says the same in JSON
+// Schema; tests/test_job.cpp runs both over one table of good and bad jobs.
 #include "bluenoise/service/job.h"
 
 #include <algorithm>

@@ -192,7 +192,8 @@ bool breaks_path_rules(std::string_view path) {
 void fuzz_name_rules(std::string_view bytes) {
   const bool accepted = returns_or_rejects("check_relative_path", "fuzz.json", Allowed::BadJobOnly,
                                            [&] { check_relative_path(bytes, "fuzz.json", "f"); });
-  require(accepted == !breaks_path_rules(bytes), "check_relative_path disagrees with SPEC 5");
+  require(accepted == !breaks_path_rules(bytes),
+          "check_relative_path disagrees with docs/design.md §5");
   if (const std::optional<std::string> id = job_id_from_file_name(bytes)) {
     require(!id->empty() && id->size() <= 128 && *id + ".json" == bytes,
             "job_id_from_file_name returned an id that does not name the file");

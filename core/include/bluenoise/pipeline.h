@@ -59,7 +59,7 @@ struct PipelineOptions {
   std::function<void(std::string_view stage, double ms)> on_stage;
 };
 
-/// Wall-clock milliseconds per stage (SPEC 3); stages a run did not do stay 0.
+/// Wall-clock milliseconds per stage (docs/design.md §3); stages a run did not do stay 0.
 struct StageTimings {
   double load = 0, repair = 0, subdivide = 0, classify = 0, sample = 0, triangulate = 0, write = 0;
   [[nodiscard]] double total() const {
@@ -67,7 +67,7 @@ struct StageTimings {
   }
 };
 
-/// Everything the report JSON says (SPEC 3).
+/// Everything the report JSON says (docs/design.md §3).
 struct SamplingReport {
   std::string input;  ///< file name or shape name
   std::string format;

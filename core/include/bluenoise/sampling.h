@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Curvature-adaptive radius (paper section 5) and geodesic dart throwing on the vertices of
-// M_sub (paper step 3), with an exact-count mode (SPEC 2.4 - 2.6).
+// M_sub (paper step 3), with an exact-count mode (docs/design.md §2.4-§2.6).
 #pragma once
 
 #include <array>

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Midpoint subdivision of the input (paper step 1, SPEC 2.2). New vertices are edge midpoints,
-// so they lie exactly on the input's edges and faces: feature geometry is preserved.
+// Midpoint subdivision of the input (paper step 1, docs/design.md §2.2). New vertices are edge
+// midpoints, so they lie exactly on the input's edges and faces: feature geometry is preserved.
 #pragma once
 
 #include <array>

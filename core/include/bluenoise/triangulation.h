@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// Triangulation of the samples (paper step 4, SPEC 2.7, issue 3) and the measurements of a
+// Triangulation of the samples (paper step 4, docs/design.md §2.7) and the measurements of a
 // remesh against its input (topology, triangle quality, Hausdorff distance).
 //
-// Decisions (issue 3):
+// Decisions:
 // - Connectivity: the dual of the samples' geodesic Voronoi diagram on M_sub. Every M_sub
 //   vertex is labelled with its nearest sample (multi-source Dijkstra on the edges of M_sub);
 //   every M_sub triangle whose three corners carry three distinct labels gives one output
@@ -173,7 +173,7 @@ class TriangulationError : public Error {
                                                       const Classification& classification,
                                                       const TriangulationOptions& options = {});
 
-/// Everything issue 3 asks to report about a remesh, measured against its input.
+/// Everything reported about a remesh, measured against its input.
 struct RemeshQuality {
   TopologyStats input;
   TopologyStats output;

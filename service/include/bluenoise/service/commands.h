@@ -4,7 +4,8 @@
 
 namespace bluenoise {
 
-/// Runs the command line; returns the process exit code (sysexits.h, SPEC 4). Never throws.
+/// Runs the command line; returns the process exit code (sysexits.h, docs/design.md §4). Never
+/// throws.
 int run_command_line(int argc, char** argv);
 
 }  // namespace bluenoise

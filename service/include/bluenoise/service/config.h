@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Service configuration (SPEC 4): config/service.json holds the defaults, a --config file
-// overrides them, flags override the file. Unknown keys are errors. Schema:
+// Service configuration (docs/design.md §4): config/service.json holds the defaults, a --config
+// file overrides them, flags override the file. Unknown keys are errors. Schema:
 // config/config.schema.json.
 #pragma once
 
@@ -23,7 +23,7 @@ struct ServiceConfig {
   std::uint64_t min_free_bytes = 64ull << 20;  ///< below this on the output or spool fs: defer
   std::string log_format = "json";             ///< "json" or "text"
   std::string log_level = "info";              ///< spdlog level name
-  // Added beyond SPEC 4 (documented in config/README.md):
+  // Added beyond docs/design.md §4 (documented in config/README.md):
   double heartbeat_interval_s = 2.0;     ///< status.json rewrite period
   double stale_check_interval_s = 10.0;  ///< how often dead instances' claims are recovered
   double backoff_initial_s = 5.0;        ///< deferred job: initial * 2^(deferrals-1), capped

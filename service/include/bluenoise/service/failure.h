@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Why a job did not succeed: one table (failure.cpp) maps each kind to its result-JSON code, its
-// sysexits exit code for `run-one` (SPEC 4), whether a retry can help, and where the job file
-// goes (failed/, rejected/ or deferred/).
+// sysexits exit code for `run-one` (docs/design.md §4), whether a retry can help, and where the job
+// file goes (failed/, rejected/ or deferred/).
 #pragma once
 
 #include <string>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// A job file (SPEC 5, schema_version 1): parsing, validation and the path rules. The schema is
-// config/job.schema.json; this code and that file must agree (tests check both on the same
-// table of good and bad jobs).
+// A job file (docs/design.md §5, schema_version 1): parsing, validation and the path rules. The
+// schema is config/job.schema.json; this code and that file must agree (tests check both on the
+// same table of good and bad jobs).
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The spool directory tree (SPEC 5) and its state transitions, on a FileSystem:
+// The spool directory tree (docs/design.md §5) and its state transitions, on a FileSystem:
 //
 //   inbox/J.json                 producers rename complete job files in here
 //   claimed/<instance>/J.json    rename(inbox/J, claimed/I/J) is the claim
