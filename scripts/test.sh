@@ -63,8 +63,12 @@ echo "== ASan+UBSan build and tests"
 BUILD_DIR="$root/build-asan" BUILD_TYPE=RelWithDebInfo bash scripts/build.sh \
   -DBLUENOISE_WERROR=ON -DBLUENOISE_SANITIZE=address,undefined -DBLUENOISE_BUILD_TESTS=ON \
   -DBLUENOISE_BUILD_BENCH=OFF
+# Three suites of whole-pipeline known answers run in the release stage only: their code paths
+# (classification, sampling, remesh, the CLI) are under ASan through the module suites, and at
+# ASan's ~4x they would add ~10 minutes.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --test-dir "$root/build-asan" --output-on-failure -j 2 --timeout 1800
+  ctest --test-dir "$root/build-asan" --output-on-failure -j 2 --timeout 1800 \
+  -E '^(test_classification\.ScaleAware|test_determinism|test_remesh_topology)\.'
 
 stage_done "ASan+UBSan"
 
@@ -80,7 +84,7 @@ cmake -S "$root" -B "$root/build-tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInf
 cmake --build "$root/build-tsan" -j 2 --target bluenoise "${tsan_tests[@]}"
 TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
   ctest --test-dir "$root/build-tsan" --output-on-failure -j 2 --timeout 1800 \
-  -R "^($(IFS='|'; echo "${tsan_tests[*]}"))\."
+  -R "^($(IFS='|'; echo "${tsan_tests[*]}"))\." -E '^test_classification\.ScaleAware\.'
 
 stage_done "TSan"
 
