@@ -20,11 +20,13 @@ namespace bluenoise {
 [[nodiscard]] std::vector<double> vertex_radii(const Classification& classification, double r_min,
                                                const std::array<double, 3>& c);
 
-/// Packing constants of a maximal dart-throwing pass, measured once by
-/// bench/run_count_calibration.sh on generated shapes (and kept here, in one place):
+/// Packing constants of a maximal dart-throwing pass (kept here, in one place):
 ///  - 2D: a region of area A where the conflict radius is R receives kAreaPacking * A / R^2
-///    samples;
-///  - 1D: a crease of length L with radius R receives kLengthPacking * L / R samples.
+///    samples (bench/run_count_calibration.sh measures it on the generated sphere and cube:
+///    0.65 in bench/results/count_calibration.md; random sequential adsorption of disks of
+///    radius R/2 jams at coverage 0.547, i.e. 0.70 / R^2, without the restriction to vertices);
+///  - 1D: a crease of length L with radius R receives kLengthPacking * L / R samples (Rényi's
+///    parking constant, 0.7476).
 /// Every corner is one sample.
 inline constexpr double kAreaPacking = 0.66;
 inline constexpr double kLengthPacking = 0.75;
