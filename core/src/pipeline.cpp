@@ -84,9 +84,9 @@ struct CountedSampling : SamplingResult {
 
 /// Approximate mode with the default alpha: alpha is chosen so that the radius field's expected
 /// count is N (radius.h), and while the pass lands further than kCountTolerance from N it is
-/// redone at a corrected alpha (at most kCountCorrections times). An explicit alpha, and exact
-/// mode, sample once at the given (or calibrated) alpha. `sampling.alpha` returns the alpha
-/// used.
+/// redone at a corrected alpha (at most kCountCorrections times), keeping the pass closest to N.
+/// An explicit alpha, and exact mode, sample once at the given (or calibrated) alpha.
+/// `sampling.alpha` returns the alpha of the pass kept.
 CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& adjacency,
                                 const Classification& classification, double area,
                                 bool explicit_alpha, SamplingOptions& sampling) {
@@ -101,12 +101,16 @@ CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& 
   static_cast<SamplingResult&>(result) = sample_surface(sub, adjacency, classification, sampling);
   result.first_pass_samples = result.samples.size();
   // Corrections: the count behaves like alpha^-p; p from the model for the first correction,
-  // from the two measured passes for the second.
-  double previous_alpha = 0.0;
-  std::size_t previous_count = 0;
+  // from the last two passes after that (a secant step), each step at most a factor 2 in alpha.
+  // The pass closest to N is kept.
+  auto miss = [&](std::size_t count) {
+    return std::abs(static_cast<double>(count) / target - 1.0);
+  };
+  double best_alpha = sampling.alpha, previous_alpha = 0.0;
+  std::size_t previous_count = 0, trials = result.trials, passes = result.passes;
+  std::size_t count = result.samples.size();
   for (int correction = 0; normalise && correction < kCountCorrections; ++correction) {
-    const std::size_t count = result.samples.size();
-    if (std::abs(static_cast<double>(count) / target - 1.0) <= kCountTolerance) break;
+    if (miss(count) <= kCountTolerance) break;
     double p = model.exponent(sampling.alpha);
     if (previous_count > 0 && previous_count != count && previous_alpha != sampling.alpha)
       p = std::clamp(std::log(static_cast<double>(previous_count) / static_cast<double>(count)) /
@@ -114,12 +118,19 @@ CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& 
                      0.5, 3.0);
     previous_alpha = sampling.alpha;
     previous_count = count;
-    sampling.alpha *= std::pow(static_cast<double>(count) / target, 1.0 / p);
-    const std::size_t trials = result.trials, passes = result.passes;
-    static_cast<SamplingResult&>(result) = sample_surface(sub, adjacency, classification, sampling);
-    result.trials += trials;
-    result.passes += passes;
+    sampling.alpha *= std::clamp(std::pow(static_cast<double>(count) / target, 1.0 / p), 0.5, 2.0);
+    SamplingResult next = sample_surface(sub, adjacency, classification, sampling);
+    trials += next.trials;
+    passes += next.passes;
+    count = next.samples.size();
+    if (miss(count) < miss(result.samples.size())) {
+      static_cast<SamplingResult&>(result) = std::move(next);
+      best_alpha = sampling.alpha;
+    }
   }
+  result.trials = trials;
+  result.passes = passes;
+  sampling.alpha = best_alpha;
   return result;
 }
 

@@ -60,9 +60,12 @@ struct CountModel {
 [[nodiscard]] double alpha_for_count(const CountModel& model, double target);
 
 /// Approximate mode with the default alpha redoes the pass, at most kCountCorrections times,
-/// while it lands further than kCountTolerance from N: alpha *= (count / N)^(1/p), with p from
-/// CountModel::exponent() the first time and from the last two passes the second time.
+/// while it lands further than kCountTolerance from N: alpha *= (count / N)^(1/p), at most a
+/// factor 2 per step, with p from
+/// CountModel::exponent() the first time and from the last two passes after that (a secant
+/// step); the pass closest to N is kept. Three corrections: the first guess can be off by 2x on
+/// feature-rich parts (plate5 at N = 1000: 458), where two secant steps still overshoot.
 inline constexpr double kCountTolerance = 0.03;
-inline constexpr int kCountCorrections = 2;
+inline constexpr int kCountCorrections = 3;
 
 }  // namespace bluenoise
