@@ -24,6 +24,7 @@ set(BLUENOISE_TESTS
   test_classification
   test_geodesic
   test_sampling
+  test_count
   test_poisson_guarantee
   test_shared_meshes
   test_cli
