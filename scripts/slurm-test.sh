@@ -205,7 +205,7 @@ make_array() {
   done
   job no-mesh missing.ply 100 1 66 input_missing
   job wrong-type cube.ply '"100"' 1 65 bad_job
-  job too-slow sphere.ply 400000 1 124 timeout ', "limits": {"timeout_s": 0.05}'
+  job too-slow sphere.ply 50000 1 124 timeout ', "limits": {"timeout_s": 0.05}'
   echo 'not a job' >"$dir/jobs/not-json.json"
   echo "jobs/not-json.json" >>"$dir/manifest.txt"
   echo "$i not-json 65 not_a_job" >>"$dir/expected.txt"
