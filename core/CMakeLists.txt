@@ -33,6 +33,9 @@ add_library(bluenoise_openmesh src/openmesh_adapter.cpp)
 add_library(bluenoise::openmesh ALIAS bluenoise_openmesh)
 target_link_libraries(bluenoise_openmesh PUBLIC bluenoise_core OpenMeshCore
                       PRIVATE $<BUILD_INTERFACE:bluenoise_flags>)
+# OpenMesh's property containers trip GCC 12's -Wmaybe-uninitialized (a false positive inside
+# std::vector::push_back(T()), seen with -O2 -fsanitize=address): not our code, not an error.
+target_compile_options(bluenoise_openmesh PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 set_target_properties(bluenoise_openmesh PROPERTIES EXPORT_NAME openmesh)
 
 # `cmake --install`: headers, the libraries and a relocatable package (docs/library.md):

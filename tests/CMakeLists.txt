@@ -66,6 +66,9 @@ endforeach()
 
 add_executable(test_openmesh test_openmesh.cpp)
 target_link_libraries(test_openmesh PRIVATE bluenoise::openmesh GTest::gtest_main bluenoise_flags)
+# OpenMesh's property containers trip GCC 12's -Wmaybe-uninitialized (a false positive inside
+# std::vector::push_back(T()), seen with -O2 -fsanitize=address): not our code, not an error.
+target_compile_options(test_openmesh PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 gtest_discover_tests(test_openmesh TEST_PREFIX "test_openmesh." DISCOVERY_TIMEOUT 60)
 
 # A project outside this build, configured against `cmake --install` of it (tests/consumer/).
