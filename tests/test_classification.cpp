@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <atomic>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -224,19 +225,17 @@ AtCount classify_at(const TriangleMesh& input, std::size_t n) {
 TEST(ScaleAware, FilletsBelowTheSpacingAreCreasesAboveAreSmooth) {
   for (std::size_t n : {1000u}) {
     const double r_min = minimum_radius(6.0, n, kDefaultAlpha);  // area of the unit cube
-    // r / R_min = 0.1 is a crease along the whole of the 12 edges; 0.5 = sigma_s / R_min is the
-    // start of the transition (measured: ~44% of the edge length still sharp); 2 and 5 are
-    // smooth. Feature vertices can only fall as the fillet grows.
+    // r / R_min = 0.1 and 0.2 are creases along the whole of the 12 edges (the large-scale
+    // normals form two tight groups); the transition lies between 0.2 and 0.3 (measured), so
+    // 0.5, 2 and 5 are smooth. Feature vertices can only fall as the fillet grows.
     double previous = std::numeric_limits<double>::infinity();
-    for (double ratio : {0.1, 0.5, 2.0, 5.0}) {
+    for (double ratio : {0.1, 0.2, 0.5, 2.0, 5.0}) {
       const AtCount a = classify_at(make_filleted_cube(ratio * r_min), n);
       const double sharp = static_cast<double>(a.c.counts[1] + a.c.counts[0]);
       // A crease along the 12 edges (length ~12) has ~12 / h_sub vertices.
       const double crease_vertices = 12.0 / (kAutoEdgeFraction * a.r_min);
-      if (ratio < 0.2)
+      if (ratio < 0.25)
         EXPECT_GT(sharp, 0.8 * crease_vertices) << "N " << n << " r/R_min " << ratio;
-      else if (ratio < 1.0)
-        EXPECT_GT(sharp, 0.3 * crease_vertices) << "N " << n << " r/R_min " << ratio;
       else
         EXPECT_EQ(sharp, 0.0) << "N " << n << " r/R_min " << ratio;
       EXPECT_LE(sharp, previous) << "N " << n << " r/R_min " << ratio;
@@ -290,6 +289,80 @@ TEST(ScaleAware, SigmaFollowsRMinAndThePaperPresetUsesTheDiagonal) {
   ClassificationOptions paper = paper_classification();
   paper.r_min = a.r_min;
   EXPECT_NEAR(resolve_sigma(paper, std::sqrt(3.0)), 0.01 * std::sqrt(3.0), 1e-15);
+}
+
+}  // namespace
+}  // namespace bluenoise
+
+namespace bluenoise {
+namespace {
+
+// The cluster statistics against distributions whose two-means split is known in closed form.
+std::vector<std::pair<double, double>> samples_of(const std::function<double(double)>& quantile,
+                                                  int count) {
+  std::vector<std::pair<double, double>> out;
+  for (int i = 0; i < count; ++i) out.emplace_back(quantile((i + 0.5) / count), 1.0);
+  return out;
+}
+
+/// The standard normal quantile by bisection on Phi(x) = erfc(-x / sqrt 2) / 2.
+double normal_quantile(double u) {
+  double lo = -10.0, hi = 10.0;
+  for (int i = 0; i < 100; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (0.5 * std::erfc(-mid / std::sqrt(2.0)) < u ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+TEST(ClusterSpread, TwoTightGroupsAreZeroAndContinuousSpreadsAreNot) {
+  // Two equal deltas at +-0.7 rad: no spread at all.
+  auto deltas = samples_of([](double u) { return u < 0.5 ? -0.7 : 0.7; }, 200);
+  EXPECT_NEAR(cluster_spread(deltas), 0.0, 1e-12);
+  // Uniform on [-1, 1]: cut at 0, means +-1/2, within-group std 1/sqrt(12): 1/sqrt(12) / 1.
+  auto uniform = samples_of([](double u) { return 2.0 * u - 1.0; }, 4000);
+  EXPECT_NEAR(cluster_spread(uniform), 1.0 / std::sqrt(12.0), 2e-3);
+  // A Gaussian: means +-sqrt(2/pi), within variance 1 - 2/pi.
+  auto gaussian = samples_of(normal_quantile, 20000);
+  EXPECT_NEAR(cluster_spread(gaussian),
+              std::sqrt(1.0 - 2.0 / std::numbers::pi) / (2.0 * std::sqrt(2.0 / std::numbers::pi)),
+              5e-3);
+  // Off-plane spread counts as within-group spread: deltas at +-0.5 with an rms 0.1 out of plane.
+  auto off = samples_of([](double u) { return u < 0.5 ? -0.5 : 0.5; }, 100);
+  EXPECT_NEAR(cluster_spread(off, 100 * 0.01), 0.1, 1e-9);
+}
+
+Vec3 from_angles(double polar, double azimuth) {
+  return {std::sin(polar) * std::cos(azimuth), std::sin(polar) * std::sin(azimuth),
+          std::cos(polar)};
+}
+
+TEST(CornerSpread, CornersAndConesMeetAtAPointCapsCreasesAndNoiseDoNot) {
+  using Normals = std::vector<std::pair<Vec3, double>>;
+  const Normals cube{{Vec3::UnitX(), 1.0}, {Vec3::UnitY(), 1.0}, {Vec3::UnitZ(), 1.0}};
+  EXPECT_LT(corner_spread(cube), 1e-9);
+  // An unequal corner: three faces of different weights and inclinations, still three points.
+  const Normals skew{{Vec3(1, 0, 0.2).normalized(), 1.0},
+                     {Vec3(0, 1, 0.5).normalized(), 2.0},
+                     {Vec3(-1, -1, 1).normalized(), 0.5}};
+  EXPECT_LT(corner_spread(skew), 1e-9);
+  Normals cone, cap;
+  for (int i = 0; i < 60; ++i)
+    cone.emplace_back(from_angles(0.6, 2 * std::numbers::pi * i / 60), 1.0);
+  EXPECT_LT(corner_spread(cone), 1e-9);
+  // A cap: normals over a disk of polar angles (a rounded tip).
+  for (int i = 0; i < 20; ++i)
+    for (int j = 0; j < 40; ++j)
+      cap.emplace_back(from_angles(1.2 * (i + 0.5) / 20, 2 * std::numbers::pi * j / 40),
+                       (i + 0.5) / 20);  // area element ~ polar angle
+  EXPECT_GT(corner_spread(cap), 0.25);
+  // A crease: two groups, equally inclined from their mean, but not all around it.
+  Normals crease;
+  for (int i = 0; i < 50; ++i) {
+    crease.emplace_back(from_angles(0.7 + 0.01 * (i % 5), 0.0), 1.0);
+    crease.emplace_back(from_angles(0.7 + 0.01 * (i % 5), std::numbers::pi), 1.0);
+  }
+  EXPECT_GT(corner_spread(crease), 0.25);
 }
 
 }  // namespace

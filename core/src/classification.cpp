@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <unordered_set>
 
@@ -209,6 +210,39 @@ class Neighbourhood {
   tbb::enumerable_thread_specific<Scratch> scratch_;
 };
 
+/// cluster_spread() of the faces `around` p (weights A_f exp(-3 d / sigma)) in the frame of the
+/// large tensor: phi in the (e1, e2) plane, the angle to it as off-plane spread.
+double crease_spread_at(const FaceData& faces, const std::vector<Index>& around, const Vec3& p,
+                        const Eigen::Matrix3d& large, double sigma,
+                        std::vector<std::pair<double, double>>& phi_weight) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+  solver.computeDirect(large);
+  const Vec3 e1 = solver.eigenvectors().col(2), e2 = solver.eigenvectors().col(1);
+  const Vec3 e3 = solver.eigenvectors().col(0);
+  phi_weight.clear();
+  double off_plane = 0.0;
+  for (Index f : around) {
+    const Vec3& n = faces.normals[f];
+    const double sign = n.dot(e1) < 0.0 ? -1.0 : 1.0;
+    const double w = faces.areas[f] * std::exp(-(p - faces.centroids[f]).norm() / (sigma / 3.0));
+    const double psi = std::asin(std::clamp(n.dot(e3), -1.0, 1.0));
+    off_plane += w * psi * psi;
+    phi_weight.emplace_back(std::atan2(sign * n.dot(e2), sign * n.dot(e1)), w);
+  }
+  return cluster_spread(phi_weight, off_plane);
+}
+
+/// corner_spread() of the faces `around` p, weighted as in crease_spread_at().
+double corner_spread_at(const FaceData& faces, const std::vector<Index>& around, const Vec3& p,
+                        double sigma) {
+  std::vector<std::pair<Vec3, double>> normals;
+  normals.reserve(around.size());
+  for (Index f : around)
+    normals.emplace_back(
+        faces.normals[f],
+        faces.areas[f] * std::exp(-(p - faces.centroids[f]).norm() / (sigma / 3.0)));
+  return corner_spread(normals);
+}
 }  // namespace
 
 ClassificationOptions paper_classification() {
@@ -226,6 +260,111 @@ double resolve_sigma(const ClassificationOptions& options, double bbox_diagonal)
   if (!(sigma > 0.0) || !std::isfinite(sigma))
     throw Error(ErrorCode::Usage, "classification: sigma must be a positive length");
   return sigma;
+}
+
+double cluster_spread(std::vector<std::pair<double, double>>& phi_weight, double off_plane) {
+  std::sort(phi_weight.begin(), phi_weight.end());
+  double w_all = 0.0, m_all = 0.0, q_all = 0.0;
+  for (const auto& [phi, w] : phi_weight) {
+    w_all += w;
+    m_all += w * phi;
+    q_all += w * phi * phi;
+  }
+  if (!(w_all > 0.0)) return 1.0;
+  // Prefix sums over the sorted angles: the cut after element i splits into [0, i] and (i, end).
+  double best_sse = std::numeric_limits<double>::infinity(), separation = 0.0;
+  double w1 = 0.0, m1 = 0.0, q1 = 0.0;
+  for (std::size_t i = 0; i + 1 < phi_weight.size(); ++i) {
+    const auto& [phi, w] = phi_weight[i];
+    w1 += w;
+    m1 += w * phi;
+    q1 += w * phi * phi;
+    const double w2 = w_all - w1;
+    if (!(w1 > 0.0) || !(w2 > 0.0) || phi_weight[i + 1].first == phi) continue;
+    const double m2 = m_all - m1, q2 = q_all - q1;
+    const double sse = (q1 - m1 * m1 / w1) + (q2 - m2 * m2 / w2);
+    if (sse < best_sse) {
+      best_sse = sse;
+      separation = m2 / w2 - m1 / w1;
+    }
+  }
+  if (!(separation > 0.0)) return 1.0;
+  return std::sqrt((std::max(best_sse, 0.0) + off_plane) / w_all) / separation;
+}
+
+double corner_spread(const std::vector<std::pair<Vec3, double>>& normals) {
+  // Three faces 120 degrees apart or a cone give 1; a crease 0 (plus noise).
+  constexpr double kAroundRatio = 0.3;
+  Vec3 mean = Vec3::Zero();
+  double w_all = 0.0;
+  for (const auto& [n, w] : normals) {
+    mean += w * n;
+    w_all += w;
+  }
+  if (!(w_all > 0.0) || mean.norm() < 1e-3 * w_all) return 1.0;
+  mean.normalize();
+  // Azimuthal equidistant coordinates around the mean normal.
+  const Vec3 b1 = mean.unitOrthogonal(), b2 = mean.cross(b1);
+  std::vector<Eigen::Vector2d> xy;
+  xy.reserve(normals.size());
+  double a_sum = 0.0, a2_sum = 0.0;
+  for (const auto& [n, w] : normals) {
+    const double a = std::acos(std::clamp(n.dot(mean), -1.0, 1.0));
+    const Eigen::Vector2d t(n.dot(b1), n.dot(b2));
+    const double tn = t.norm();
+    xy.push_back(tn > 0.0 ? Eigen::Vector2d(t * (a / tn)) : Eigen::Vector2d::Zero());
+    a_sum += w * a;
+    a2_sum += w * a * a;
+  }
+  const double a_mean = a_sum / w_all;
+  if (!(a_mean > 1e-9)) return 1.0;
+  // The equal-inclination test needs normals all around the mean (a crease's two groups are
+  // equally inclined too): the 2D second moment must be near isotropic.
+  Eigen::Matrix2d moment = Eigen::Matrix2d::Zero();
+  for (std::size_t i = 0; i < xy.size(); ++i)
+    moment += normals[i].second * xy[i] * xy[i].transpose();
+  const Eigen::Vector2d axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(moment).eigenvalues();
+  const double radial = axes[0] >= kAroundRatio * axes[1]
+                            ? std::sqrt(std::max(a2_sum / w_all - a_mean * a_mean, 0.0)) / a_mean
+                            : 1.0;
+  // Three-means (Lloyd, farthest-point seeds: deterministic), spread over the closest pair.
+  std::array<Eigen::Vector2d, 3> centre;
+  centre[0] = xy[0];
+  for (std::size_t k = 1; k < 3; ++k) {
+    double far = -1.0;
+    for (const auto& q : xy) {
+      double d = std::numeric_limits<double>::infinity();
+      for (std::size_t j = 0; j < k; ++j) d = std::min(d, (q - centre[j]).squaredNorm());
+      if (d > far) {
+        far = d;
+        centre[k] = q;
+      }
+    }
+  }
+  double sse = 0.0;
+  for (int it = 0; it < 10; ++it) {
+    std::array<Eigen::Vector2d, 3> sum{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(),
+                                       Eigen::Vector2d::Zero()};
+    std::array<double, 3> weight{};
+    sse = 0.0;
+    for (std::size_t i = 0; i < xy.size(); ++i) {
+      std::size_t best = 0;
+      for (std::size_t k = 1; k < 3; ++k)
+        if ((xy[i] - centre[k]).squaredNorm() < (xy[i] - centre[best]).squaredNorm()) best = k;
+      const double w = normals[i].second;
+      sum[best] += w * xy[i];
+      weight[best] += w;
+      sse += w * (xy[i] - centre[best]).squaredNorm();
+    }
+    for (std::size_t k = 0; k < 3; ++k)
+      if (weight[k] > 0.0) centre[k] = sum[k] / weight[k];
+  }
+  double closest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t j = i + 1; j < 3; ++j)
+      closest = std::min(closest, (centre[i] - centre[j]).norm());
+  const double three = closest > 1e-9 ? std::sqrt(sse / w_all) / closest : 1.0;
+  return std::min(radial, three);
 }
 
 double vote_edge_length(const ClassificationOptions& options, double sigma) {
@@ -247,9 +386,15 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
   Neighbourhood neighbourhood(vote_mesh, adjacency, faces, sigma);
   VoteTensors t;
   t.large.assign(count, Eigen::Matrix3d::Zero());
-  if (two_scales) t.small.assign(count, Eigen::Matrix3d::Zero());
+  if (two_scales) {
+    t.small.assign(count, Eigen::Matrix3d::Zero());
+    t.spread.assign(count, 1.0);
+    t.corner_spread.assign(count, 1.0);
+  }
+  tbb::enumerable_thread_specific<std::vector<std::pair<double, double>>> angles;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 256), [&](const auto& range) {
     cancel.check();  // thrown out of parallel_for to the caller
+    auto& phi_weight = angles.local();
     for (std::size_t vi = range.begin(); vi != range.end(); ++vi) {
       const auto v = static_cast<Index>(vi);
       const Vec3& p = vote_mesh.positions[v];
@@ -263,7 +408,8 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
       }
       const auto own = adjacency.triangles(v);
       Eigen::Matrix3d small = Eigen::Matrix3d::Zero();
-      for (Index f : neighbourhood.gather(v).faces) {
+      const std::vector<Index>& around = neighbourhood.gather(v).faces;
+      for (Index f : around) {
         const double d = (p - faces.centroids[f]).norm();
         const Eigen::Matrix3d nn = faces.normals[f] * faces.normals[f].transpose();
         large += faces.areas[f] * std::exp(-d / (sigma / 3.0)) * nn;
@@ -274,6 +420,12 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
       if (two_scales) {
         if (const double trace = small.trace(); trace > 0.0) small /= trace;
         t.small[v] = small;
+        // The cluster tests, only where the tensors show a crease or a corner.
+        const auto ev = normalised_eigenvalues(large);
+        if (ev[1] - ev[2] >= options.sharp_threshold * options.concentration)
+          t.spread[v] = crease_spread_at(faces, around, p, large, sigma, phi_weight);
+        if (normalised_eigenvalues(small)[2] >= options.corner_threshold_small)
+          t.corner_spread[v] = corner_spread_at(faces, around, p, sigma);
       }
     }
   });
@@ -284,6 +436,9 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
 void interpolate_tensors(VoteTensors& tensors, const std::vector<std::array<Index, 2>>& parents) {
   for (auto* field : {&tensors.large, &tensors.small})
     for (const auto& [a, b] : parents) field->push_back(0.5 * ((*field)[a] + (*field)[b]));
+  for (auto* field : {&tensors.spread, &tensors.corner_spread})
+    if (!field->empty())
+      for (const auto& [a, b] : parents) field->push_back(0.5 * ((*field)[a] + (*field)[b]));
 }
 
 namespace {
@@ -311,6 +466,22 @@ void keep_strongest_corners(const TriangleMesh& mesh, const VertexAdjacency& adj
   });
 }
 
+/// Within sigma of a corner the creases meeting there show three or more normal groups, so
+/// cluster_spread() fails on them: salient vertices there (`unseparated`) are crease candidates
+/// too. Sequential over the (few) corner candidates; the marks do not depend on the order.
+void mark_creases_at_corners(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                             const FaceData& faces, double sigma,
+                             const std::vector<std::uint8_t>& corner_candidate,
+                             const std::vector<std::uint8_t>& unseparated,
+                             std::vector<std::uint8_t>& sharp_candidate) {
+  Neighbourhood neighbourhood(mesh, adjacency, faces, sigma);
+  for (std::size_t v = 0; v < corner_candidate.size(); ++v) {
+    if (!corner_candidate[v]) continue;
+    for (Index u : neighbourhood.gather(static_cast<Index>(v)).queue)
+      if (unseparated[u]) sharp_candidate[u] = 1;
+  }
+}
+
 /// The M_sub one-ring tensor's eigenvalues (raw face normals).
 std::array<double, 3> ring_eigenvalues(const VertexAdjacency& adjacency, const FaceData& faces,
                                        Index v) {
@@ -333,7 +504,9 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
                                  const VoteTensors& tensors, double sigma,
                                  const ClassificationOptions& options) {
   const std::size_t n = mesh.positions.size();
-  if (tensors.large.size() != n || tensors.small.size() != n)
+  if (tensors.large.size() != n || tensors.small.size() != n ||
+      (!tensors.spread.empty() && tensors.spread.size() != n) ||
+      tensors.corner_spread.size() != tensors.spread.size())
     throw Error(ErrorCode::Internal, "classify_vertices: one tensor per vertex expected");
   const bool scale_aware = options.classifier == Classifier::ScaleAware;
   Classification result;
@@ -343,7 +516,7 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   result.classes.assign(n, VertexClass::Smooth);
   const FaceData faces = face_data(mesh);
   const std::vector<std::uint8_t> is_bend = bend_vertices(adjacency, faces);
-  std::vector<std::uint8_t> corner_candidate(n, 0), sharp_candidate(n, 0);
+  std::vector<std::uint8_t> corner_candidate(n, 0), sharp_candidate(n, 0), unseparated(n, 0);
   std::vector<double> corner_strength(n, 0.0), crease_saliency(n, 0.0);
   const double ring_sharp = options.ring_fraction * options.sharp_threshold;
   const double ring_corner = options.ring_fraction * options.corner_threshold;
@@ -368,15 +541,24 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
       crease_saliency[v] = crease_small;
       corner_strength[v] = small[2];
       if (!is_bend[v]) continue;
-      const bool sharp = crease_small >= options.sharp_threshold &&
-                         crease_small >= options.concentration * crease_large;
+      const bool separated =
+          tensors.spread.empty() || tensors.spread[v] <= options.max_cluster_spread;
+      const bool salient = crease_small >= options.sharp_threshold &&
+                           crease_small >= options.concentration * crease_large;
+      // A corner persists across the scales: concentrated (not curvature, which grows with
+      // the scale) and still there at sigma (not noise, which the larger disk averages out).
       const bool corner =
-          small[2] >= options.corner_threshold_small && small[2] >= options.concentration * ev[2];
-      if (!sharp && !corner) continue;
-      sharp_candidate[v] = 1;
+          small[2] >= options.corner_threshold_small && small[2] >= options.concentration * ev[2] &&
+          ev[2] >= options.persistence * small[2] &&
+          (tensors.corner_spread.empty() || tensors.corner_spread[v] <= options.max_corner_spread);
+      sharp_candidate[v] = salient && separated;
+      unseparated[v] = salient && !separated;
       corner_candidate[v] = corner;
     }
   });
+  if (scale_aware)
+    mark_creases_at_corners(mesh, adjacency, faces, sigma, corner_candidate, unseparated,
+                            sharp_candidate);
 
   if (scale_aware) {
     // Thinning across the crease (non-maximum suppression among the candidates): a sharp vertex
@@ -387,8 +569,8 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
       for (std::size_t v = range.begin(); v != range.end(); ++v) {
         if (!sharp_candidate[v]) continue;
-        bool keep = corner_candidate[v] != 0;
-        if (!keep) {
+        bool keep = false;
+        {
           const Vec3 along = crease_direction(tensors.small[v]);
           const Vec3& p = mesh.positions[v];
           keep = std::none_of(adjacency.neighbors(static_cast<Index>(v)).begin(),

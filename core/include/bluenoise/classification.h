@@ -19,18 +19,22 @@ enum class Classifier {
   /// normalised eigenvalues l1 >= l2 >= l3 of a tensor, the crease saliency is l2 - l3 (isotropic
   /// noise raises l2 and l3 alike) and the corner saliency l3. A vertex is
   ///  - sharp when, at the small scale, l2 - l3 >= sharp_threshold (a crease of dihedral
-  ///    >= ~26 degrees runs within sigma_s) AND that saliency is concentrated:
-  ///    (l2 - l3)_small >= concentration * (l2 - l3)_large. On a crease both scales see the same
-  ///    two normal clusters (ratio ~1); on a surface of curvature radius rho >> sigma the
-  ///    saliency grows like (scale / rho)^2, so the ratio is ~(sigma_s / sigma)^2 = 1/16. A
-  ///    fillet of radius r is a crease for r << sigma_s and smooth for r >~ sigma (R_min units:
-  ///    crease at r = 0.5, smooth at r = 2), and thinned across the crease (a sharp vertex is
-  ///    the saliency maximum among its M_sub neighbours across the crease direction);
-  ///  - a corner when l3_small >= corner_threshold_small, concentrated the same way
-  ///    (l3_small >= concentration * l3_large), and the strongest such candidate within sigma.
+  ///    >= ~26 degrees runs within sigma_s) AND that saliency is concentrated
+  ///    ((l2 - l3)_small >= concentration * (l2 - l3)_large: on a crease both scales see the same
+  ///    two normal clusters, ratio ~1; on a surface of curvature radius rho >> sigma the
+  ///    saliency grows like (scale / rho)^2, so the ratio is ~(sigma_s / sigma)^2 = 1/16) AND
+  ///    the large-scale normals form two separate groups, cluster_spread() <= max_cluster_spread
+  ///    (a discontinuity, not a spread: a rounded rim, a valley or noise is no crease). A fillet
+  ///    of radius r is a crease for r <~ R_min / 4 and smooth above (measured on
+  ///    filleted-cube:R: 0.2 R_min crease, 0.3 smooth). Thinned across the crease (a sharp
+  ///    vertex is the saliency maximum among its M_sub neighbours across the crease direction);
+  ///  - a corner when l3_small >= corner_threshold_small, concentrated the same way, persistent
+  ///    (l3_large >= persistence * l3_small: noise averages out in the larger disk), meeting at
+  ///    a point (corner_spread() <= max_corner_spread: no rounded tip), and the strongest such
+  ///    candidate within sigma.
   /// Normals are denoised before voting (denoise_iterations of a bilateral filter over the
-  /// faces sharing a vertex, angle scale denoise_angle_deg), so surface noise of ~0.1-0.3% of
-  /// the diagonal on a fine tessellation does not make corners (an isotropic spread) or creases.
+  /// faces sharing a vertex, angle scale denoise_angle_deg), so surface noise of ~0.1% of the
+  /// diagonal on a fine tessellation does not make creases (corners: the persistence test).
   ScaleAware,
   /// The reproduction configuration: one scale sigma = sigma_fraction * bounding-box diagonal
   /// whatever N, sharp when l2 >= sharp_threshold (0.05), corner when l3 >= corner_threshold
@@ -59,7 +63,17 @@ struct ClassificationOptions {
   /// ~0.05, a cone tip of half angle 27 degrees 0.2, a cube corner 0.33.
   double corner_threshold_small = 0.04;
   /// ScaleAware: small-scale saliency >= concentration * large-scale saliency.
-  double concentration = 0.5;
+  double concentration = 0.25;
+  /// ScaleAware: a corner's large-scale lambda3 >= persistence * its small-scale lambda3.
+  double persistence = 0.5;
+  /// ScaleAware: a sharp vertex's large-scale normals form two separate clusters:
+  /// cluster_spread() <= max_cluster_spread (see there: creases and fillets of r <~ R_min / 4
+  /// pass; curvature, valleys, rounded rims and noise do not). 0.12 rather than the continuous
+  /// model's 0.25: a coarse tessellation breaks a smooth rim into a few facets, each a tight
+  /// group of its own (measured: bench/run_classification.sh).
+  double max_cluster_spread = 0.12;
+  /// ScaleAware: a corner's large-scale normals meet at a point: corner_spread() <= this.
+  double max_corner_spread = 0.12;
   int denoise_iterations = 3;
   double denoise_angle_deg = 20.0;
   /// A feature vertex must lie on a bend of M_sub (two of its face normals differ); Paper also
@@ -95,7 +109,38 @@ struct Classification {
 struct VoteTensors {
   std::vector<Eigen::Matrix3d> large;  ///< radius sigma
   std::vector<Eigen::Matrix3d> small;  ///< radius sigma_s (Paper: equal to `large`)
+  /// ScaleAware: the two-cluster spread of the large-scale normals (cluster_spread below);
+  /// 1 where the neighbourhood is planar. Paper: empty.
+  std::vector<double> spread;
+  /// ScaleAware: corner_spread() of the large-scale normals where the small tensor shows a
+  /// corner; 1 elsewhere. Paper: empty.
+  std::vector<double> corner_spread;
 };
+
+/// Two normal clusters or a spread? The weighted normals of a neighbourhood, oriented to the
+/// tensor's principal axis e1 and expressed as angles phi = atan2(n.e2, n.e1) in the plane of
+/// its two main axes, are split into two groups by the optimal 1D two-means cut; the result is
+/// the pooled within-group standard deviation divided by the angle between the group means
+/// (1 when there is no spread at all). A crease or a fillet of radius << sigma gives two tight
+/// groups (ratio ~0.01 sharp, 0.09 at r = 0.05 sigma, 0.20 at r = sigma / 4); any smooth
+/// spread of normals, a cylinder of any radius, a valley or isotropic noise, gives ~0.37-0.38
+/// (a continuous or unimodal distribution); fillets of r = sigma / 2 give 0.28.
+/// The spread out of that plane (`off_plane`: the weighted sum of squared angles to it) counts
+/// as within-group spread: a ring of normals around a vertex of a coarse polyhedron projects
+/// onto e2 as two groups but is no crease. `phi_weight` holds (phi, weight) pairs and is
+/// reordered.
+[[nodiscard]] double cluster_spread(std::vector<std::pair<double, double>>& phi_weight,
+                                    double off_plane = 0.0);
+
+/// Normals meeting at a point, or a cap? The weighted (normal, weight) pairs, in azimuthal
+/// equidistant coordinates around their mean, are either concentrated at one angle from the
+/// mean (a cone tip or a symmetric corner: all facets equally inclined; ratio of the standard
+/// deviation of that angle to its mean) or in three tight groups (any corner of three faces:
+/// Lloyd three-means, pooled standard deviation over the distance of the closest two means).
+/// Returns the smaller ratio; 1 when the normals cancel. A rounded tip, a saddle, a vertex of
+/// a coarse polyhedron seen over several rings of facets, or isotropic noise spread their
+/// normals over a disk and give >~ 0.3.
+[[nodiscard]] double corner_spread(const std::vector<std::pair<Vec3, double>>& normals);
 
 /// T_v = sum_f A_f exp(-|v - c_f| / (sigma / 3)) n_f n_f^T over the faces f of `vote_mesh`
 /// whose centroid is within sigma of v and connected to v through vertices within sigma (plus
