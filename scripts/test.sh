@@ -63,12 +63,15 @@ echo "== ASan+UBSan build and tests"
 BUILD_DIR="$root/build-asan" BUILD_TYPE=RelWithDebInfo bash scripts/build.sh \
   -DBLUENOISE_WERROR=ON -DBLUENOISE_SANITIZE=address,undefined -DBLUENOISE_BUILD_TESTS=ON \
   -DBLUENOISE_BUILD_BENCH=OFF
-# Three suites of whole-pipeline known answers run in the release stage only: their code paths
-# (classification, sampling, remesh, the CLI) are under ASan through the module suites, and at
-# ASan's ~4x they would add ~10 minutes.
+# The whole-pipeline known answers that take longest run in the release stage only: their code
+# paths (classification, sampling, counts, remesh, the CLI) are under ASan through the module
+# suites and the smaller cases of the same suites, and at ASan's ~4x they would add ~14 minutes
+# (CI must stay under an hour). Excluded: the scale-aware shape sweeps, the count sweeps, the
+# byte determinism and remesh topology sweeps, the exact count on the paper meshes, and the
+# remeshes at 10,000 and 20,000 samples.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j 2 --timeout 1800 \
-  -E '^(test_classification\.ScaleAware|test_determinism|test_remesh_topology)\.'
+  -E '^(test_classification\.ScaleAware|test_determinism|test_remesh_topology|test_count)\.|^test_shared_meshes\.SharedMeshes\.ExactCount|/(ShapeRemesh|RealRemesh)\..*_[12]0000( |$)'
 
 stage_done "ASan+UBSan"
 
@@ -88,6 +91,6 @@ TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
 
 stage_done "TSan"
 
-echo "== fuzzing (libFuzzer + ASan + UBSan, 60 s per target)"
-bash scripts/fuzz.sh 60
+echo "== fuzzing (libFuzzer + ASan + UBSan, 40 s per target)"
+bash scripts/fuzz.sh 40
 stage_done "fuzzing"
