@@ -328,8 +328,7 @@ double corner_spread(const std::vector<std::pair<Vec3, double>>& normals) {
                             ? std::sqrt(std::max(a2_sum / w_all - a_mean * a_mean, 0.0)) / a_mean
                             : 1.0;
   // Three-means (Lloyd, farthest-point seeds: deterministic), spread over the closest pair.
-  std::array<Eigen::Vector2d, 3> centre;
-  centre[0] = xy[0];
+  std::array<Eigen::Vector2d, 3> centre{xy[0], xy[0], xy[0]};
   for (std::size_t k = 1; k < 3; ++k) {
     double far = -1.0;
     for (const auto& q : xy) {
