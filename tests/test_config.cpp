@@ -300,7 +300,10 @@ TEST(Config, WrongTypesNameTheKey) {
        "c.json: job.default_timeout_s must be a number in (0, 604800], not 0"},
       {R"({"job": {"max_timeout_s": "1"}})", "c.json: job.max_timeout_s must be a number"},
       {R"({"job": {"default_timeout_s": 200, "max_timeout_s": 100}})",
-       "c.json: job.default_timeout_s (200.000000) must not exceed job.max_timeout_s"},
+       "c.json: job.default_timeout_s (200) must not exceed job.max_timeout_s (100)"},
+      // Numbers in their shortest form, never std::to_string's fixed six digits (0.000000).
+      {R"({"job": {"default_timeout_s": 2.5, "max_timeout_s": 1e-9}})",
+       "c.json: job.default_timeout_s (2.5) must not exceed job.max_timeout_s (1e-09)"},
       {R"({"$schema": {}})", "c.json: $schema must be a string"},
       {R"([1])", "c.json: the document must be a JSON object, not an array"},
       {R"({"a": 1, "a": 1})", "c.json: duplicate key 'a' at the top level"},

@@ -763,5 +763,33 @@ TEST(MeshIoWrite, WriteErrorsHaveTheirCodes) {
   }
 }
 
+// A job's input may be a hard link to a file its submitter must not read: the reader's messages
+// name the file, the line and what was expected, and quote nothing of the content.
+TEST(MeshIoErrors, MessagesQuoteNothingFromTheFile) {
+  const std::string ply_head =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  const std::vector<std::pair<std::string, std::string>> inputs = {
+      {"root:x:0:0:SECRET:/root:/bin/bash\nline two\n", "passwd.off"},
+      {"OFF\nSECRET 1 0\n", "count.off"},
+      {"OFF\n3 1 0\n0 0 0\n1 0 SECRET\n0 1 0\n3 0 1 2\n", "coordinate.off"},
+      {"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 SECRET\n", "index.off"},
+      {"v 0 0 0\nv 1 0 SECRET\nv 0 1 0\nf 1 2 3\n", "coordinate.obj"},
+      {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 SECRET\n", "index.obj"},
+      {"ply\nformat SECRET 1.0\nend_header\n", "format.ply"},
+      {"ply\nformat ascii 1.0\nSECRET x\nend_header\n", "keyword.ply"},
+      {"ply\nformat ascii 1.0\nelement vertex 1\nproperty SECRET x\nend_header\n1\n", "type.ply"},
+      {ply_head + "0 0 0\n1 0 0\n0 1 SECRET\n3 0 1 2\n", "body.ply"},
+      {"solid x\nSECRET\nendsolid x\n", "record.stl"},
+      {"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 SECRET\n", "vertex.stl"},
+  };
+  for (const auto& [bytes, name] : inputs) {
+    const std::string message = expect_invalid(bytes, name);
+    EXPECT_EQ(message.find("SECRET"), std::string::npos) << message;
+    EXPECT_EQ(message.find("root:x"), std::string::npos) << message;
+  }
+}
+
 }  // namespace
 }  // namespace bluenoise

@@ -65,7 +65,7 @@ class PlyBody {
     if (format_ == PlyFormat::Ascii) {
       std::string_view bad;
       if (!ascii_.read(v, bad)) fail("the data ends early");
-      if (!bad.empty()) fail("'" + std::string(bad) + "' is not a number");
+      if (!bad.empty()) fail("expected a number, found " + detail::show(bad));
     } else if (!binary_.read(t, v)) {
       fail("the data ends early");
     }
@@ -94,8 +94,10 @@ std::string read_file_bytes(const std::filesystem::path& path) {
 
 PointCloud parse_point_cloud(const std::string& bytes, const std::string& name) {
   const std::string_view text(bytes);
+  detail::PlyHeaderError error;
   auto invalid = [&](const std::string& why) -> Error {
-    return Error(ErrorCode::InvalidInput, name + ": invalid PLY point set: " + why);
+    const std::string where = error.line > 0 ? "line " + std::to_string(error.line) + ": " : "";
+    return Error(ErrorCode::InvalidInput, name + ": invalid PLY point set: " + where + why);
   };
   detail::PlyHeaderRules rules;
   rules.lf_lines = true;
@@ -103,7 +105,6 @@ PointCloud parse_point_cloud(const std::string& bytes, const std::string& name) 
   rules.count_prefix = true;
   rules.list_needs_name = false;
   detail::PlyHeader header;
-  detail::PlyHeaderError error;
   if (!detail::parse_ply_header(text, rules, header, error)) {
     using detail::PlyHeaderIssue;
     switch (error.issue) {
@@ -114,20 +115,20 @@ PointCloud parse_point_cloud(const std::string& bytes, const std::string& name) 
       case PlyHeaderIssue::NoFormat:
         throw invalid("no format line");
       case PlyHeaderIssue::UnknownFormat:
-        throw invalid("unknown format '" + error.token + "'");
+        throw invalid("unknown format " + detail::show(error.token));
       case PlyHeaderIssue::BadElement:
       case PlyHeaderIssue::NegativeCount:
-        throw invalid("bad element line '" + error.text + "'");
+        throw invalid("a bad element line");
       case PlyHeaderIssue::PropertyBeforeElement:
         throw invalid("property before any element");
       case PlyHeaderIssue::BadListType:
       case PlyHeaderIssue::ListCountNotInteger:
-        throw invalid("bad list property '" + error.text + "'");
+        throw invalid("a bad list property");
       case PlyHeaderIssue::UnknownPropertyType:
       case PlyHeaderIssue::PropertyWithoutName:
-        throw invalid("bad property '" + error.text + "'");
+        throw invalid("a bad property line");
       case PlyHeaderIssue::UnknownKeyword:
-        throw invalid("unknown header line '" + error.text + "'");
+        throw invalid("an unknown header line");
     }
     throw invalid("bad header");
   }

@@ -565,7 +565,7 @@ class PlyReader {
     if (!source.read(t, v, bad)) truncated(e, item);
     if (!bad.empty())
       b_.fail(source.location() + "element " + show(e.name) + " item " + std::to_string(item),
-              "expected a number, found " + show(bad.substr(0, 40)));
+              "expected a number, found " + show(bad));
     return v;
   }
 

@@ -12,14 +12,46 @@
 
 namespace bluenoise::detail {
 
-std::string show(std::string_view s, std::size_t max_len) {
-  std::string out = "'";
-  for (char c : s.substr(0, max_len)) {
-    const auto u = static_cast<unsigned char>(c);
-    out += (u >= 0x20 && u < 0x7f) ? c : '?';
+std::string show(std::string_view s) {
+  static constexpr std::string_view kKeywords[] = {"ply",
+                                                   "format",
+                                                   "ascii",
+                                                   "binary_little_endian",
+                                                   "binary_big_endian",
+                                                   "element",
+                                                   "property",
+                                                   "list",
+                                                   "end_header",
+                                                   "comment",
+                                                   "obj_info",
+                                                   "vertex",
+                                                   "face",
+                                                   "edge",
+                                                   "tristrips",
+                                                   "vertex_indices",
+                                                   "vertex_index",
+                                                   "OFF",
+                                                   "solid",
+                                                   "endsolid",
+                                                   "facet",
+                                                   "normal",
+                                                   "outer",
+                                                   "loop",
+                                                   "endloop",
+                                                   "endfacet"};
+  std::string out;
+  if (std::find(std::begin(kKeywords), std::end(kKeywords), s) != std::end(kKeywords)) {
+    out.push_back('\'');
+    out.append(s);
+    out.push_back('\'');
+  } else if (s.empty()) {
+    out = "an empty word";
+  } else {
+    out = "a ";
+    out.append(std::to_string(s.size()));
+    out.append("-byte word");
   }
-  if (s.size() > max_len) out += "...";
-  return out + "'";
+  return out;
 }
 
 bool is_space_or_eol(char c) {

@@ -12,9 +12,12 @@
 
 namespace bluenoise::detail {
 
-/// A token of an input file quoted for an error message: printable ASCII kept, other bytes as
-/// '?', cut after max_len characters (messages end up in JSON, which must be valid UTF-8).
-[[nodiscard]] std::string show(std::string_view s, std::size_t max_len = 40);
+/// A token of an input file as an error message names it. Only the formats' own keywords
+/// ('vertex', 'face', 'facet', ...) are quoted; any other token is described by its size ("a
+/// 31-byte word"): messages reach result files and logs that the file's reader may not be
+/// allowed to see (a hard link to a private file), so they quote nothing of its content. The
+/// line number or byte offset beside it locates the token.
+[[nodiscard]] std::string show(std::string_view s);
 
 /// Space, tab, vertical tab, form feed, LF or CR (independent of the C locale).
 [[nodiscard]] bool is_space_or_eol(char c);

@@ -4,6 +4,8 @@
 // config/service.json holds the defaults of ServiceConfig (tests check all three agree).
 #include "bluenoise/service/config.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -128,9 +130,9 @@ void apply_config_json(std::string_view text, std::string_view source, ServiceCo
   // not get more time than one that asks for the most.
   if (c.job.default_timeout_s > c.job.max_timeout_s) {
     throw JobError(FailureKind::BadJob, name + ": job.default_timeout_s (" +
-                                            std::to_string(c.job.default_timeout_s) +
+                                            fmt::format("{}", c.job.default_timeout_s) +
                                             ") must not exceed job.max_timeout_s (" +
-                                            std::to_string(c.job.max_timeout_s) + ")");
+                                            fmt::format("{}", c.job.max_timeout_s) + ")");
   }
   config = std::move(c);
 }

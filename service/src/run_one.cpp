@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/service/run_one.h"
 
+#include <fmt/format.h>
 #include <signal.h>
 #include <tbb/global_control.h>
 #include <unistd.h>
@@ -273,7 +274,7 @@ int run_one(const RunOneOptions& options) {
   if (run.cancelled) {
     const JobFailure failure{
         FailureKind::Timeout,
-        file_name + ": stopped after limits.timeout_s = " + std::to_string(timeout_s) + " s"};
+        file_name + ": stopped after limits.timeout_s = " + fmt::format("{}", timeout_s) + " s"};
     run.disposition = Disposition::Failed;
     run.failure = failure;
     run.result =
