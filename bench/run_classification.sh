@@ -6,14 +6,15 @@
 # column of the smooth meshes (area term) and the CAD parts (length term) shows whether
 # kAreaPacking / kLengthPacking in core/include/bluenoise/radius.h still hold (passes = 1 when
 # the first pass lands within 3%).
-#   bench/run_classification.sh [N...]   (default: 1000 2000 20000; armadillo skips 20000)
+#   [BENCH_OUT=NAME.md] bench/run_classification.sh [N...]   (default: 1000 2000 20000; armadillo
+#   skips 20000; NAME.md: the result file, default classification.md)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/bench_common.sh"
 tool="${BLUENOISE_CLASSIFICATION:-$bench_build/bench/bluenoise-classification}"
 [[ -x "$tool" ]] || { bench_say "build bluenoise-classification first"; exit 66; }
 counts=("${@:-1000 2000 20000}")
 read -r -a counts <<<"${counts[*]}"
-out="$BN_RESULTS/classification.md"
+out="$BN_RESULTS/${BENCH_OUT:-classification.md}"
 tsv="$(mktemp)"
 smooth=(spot.obj bunny.off armadillo.obj TinyTorus.obj eight.off 3holes.off nefertiti.off camelhead.off)
 cad=(fandisk.obj fandisk_quads.off socket.off part.off chamfer-cube.off rocker-arm.obj)

@@ -67,11 +67,12 @@ BUILD_DIR="$root/build-asan" BUILD_TYPE=RelWithDebInfo bash scripts/build.sh \
 # paths (classification, sampling, counts, remesh, the CLI) are under ASan through the module
 # suites and the smaller cases of the same suites, and at ASan's ~4x they would add ~14 minutes
 # (CI must stay under an hour). Excluded: the scale-aware shape sweeps, the count sweeps, the
-# byte determinism and remesh topology sweeps, the exact count on the paper meshes, and the
-# remeshes at 10,000 and 20,000 samples.
+# byte determinism and remesh topology sweeps, the exact count on the paper meshes, the
+# remeshes at 10,000 and 20,000 samples, the Poisson-guarantee sweeps and the flat-square
+# spectrum statistics (thousands of samples each; ~2.5 minutes under ASan).
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j 2 --timeout 1800 \
-  -E '^(test_classification\.ScaleAware|test_determinism|test_remesh_topology|test_count)\.|^test_shared_meshes\.SharedMeshes\.ExactCount|/(ShapeRemesh|RealRemesh)\..*_[12]0000( |$)'
+  -E '^(test_classification\.ScaleAware|test_determinism|test_remesh_topology|test_count|test_poisson_guarantee|test_spectrum\.FlatSquare)\.|^test_shared_meshes\.SharedMeshes\.ExactCount|/(ShapeRemesh|RealRemesh)\..*_[12]0000( |$)'
 
 stage_done "ASan+UBSan"
 

@@ -387,8 +387,8 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
   t.large.assign(count, Eigen::Matrix3d::Zero());
   if (two_scales) {
     t.small.assign(count, Eigen::Matrix3d::Zero());
-    t.spread.assign(count, 1.0);
-    t.corner_spread.assign(count, 1.0);
+    t.spread.assign(count, 1.0f);
+    t.corner_spread.assign(count, 1.0f);
   }
   tbb::enumerable_thread_specific<std::vector<std::pair<double, double>>> angles;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 256), [&](const auto& range) {
@@ -422,9 +422,10 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
         // The cluster tests, only where the tensors show a crease or a corner.
         const auto ev = normalised_eigenvalues(large);
         if (ev[1] - ev[2] >= options.sharp_threshold * options.concentration)
-          t.spread[v] = crease_spread_at(faces, around, p, large, sigma, phi_weight);
+          t.spread[v] =
+              static_cast<float>(crease_spread_at(faces, around, p, large, sigma, phi_weight));
         if (normalised_eigenvalues(small)[2] >= options.corner_threshold_small)
-          t.corner_spread[v] = corner_spread_at(faces, around, p, sigma);
+          t.corner_spread[v] = static_cast<float>(corner_spread_at(faces, around, p, sigma));
       }
     }
   });
@@ -437,7 +438,7 @@ void interpolate_tensors(VoteTensors& tensors, const std::vector<std::array<Inde
     for (const auto& [a, b] : parents) field->push_back(0.5 * ((*field)[a] + (*field)[b]));
   for (auto* field : {&tensors.spread, &tensors.corner_spread})
     if (!field->empty())
-      for (const auto& [a, b] : parents) field->push_back(0.5 * ((*field)[a] + (*field)[b]));
+      for (const auto& [a, b] : parents) field->push_back(0.5f * ((*field)[a] + (*field)[b]));
 }
 
 namespace {
@@ -555,31 +556,26 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
       corner_candidate[v] = corner;
     }
   });
-  if (scale_aware)
+  if (scale_aware) {
     mark_creases_at_corners(mesh, adjacency, faces, sigma, corner_candidate, unseparated,
                             sharp_candidate);
-
-  if (scale_aware) {
     // Thinning across the crease (non-maximum suppression among the candidates): a sharp vertex
     // has the largest small-scale crease saliency among the candidate M_sub neighbours lying
     // across the crease direction (more than 60 degrees off it). Only candidates compete, so a
     // maximum inside a flat facet of a fillet (not a bend of M_sub) does not suppress the bend
-    // vertices beside it. Corner candidates stay sharp at least.
+    // vertices beside it.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
       for (std::size_t v = range.begin(); v != range.end(); ++v) {
         if (!sharp_candidate[v]) continue;
-        bool keep = false;
-        {
-          const Vec3 along = crease_direction(tensors.small[v]);
-          const Vec3& p = mesh.positions[v];
-          keep = std::none_of(adjacency.neighbors(static_cast<Index>(v)).begin(),
-                              adjacency.neighbors(static_cast<Index>(v)).end(), [&](Index u) {
-                                const Vec3 d = mesh.positions[u] - p;
-                                return sharp_candidate[u] &&
-                                       std::abs(d.dot(along)) < 0.5 * d.norm() &&
-                                       crease_saliency[u] > crease_saliency[v];
-                              });
-        }
+        const Vec3 along = crease_direction(tensors.small[v]);
+        const Vec3& p = mesh.positions[v];
+        const bool keep =
+            std::none_of(adjacency.neighbors(static_cast<Index>(v)).begin(),
+                         adjacency.neighbors(static_cast<Index>(v)).end(), [&](Index u) {
+                           const Vec3 d = mesh.positions[u] - p;
+                           return sharp_candidate[u] && std::abs(d.dot(along)) < 0.5 * d.norm() &&
+                                  crease_saliency[u] > crease_saliency[v];
+                         });
         if (keep) result.classes[v] = VertexClass::Sharp;
       }
     });

@@ -13,32 +13,13 @@
 namespace bluenoise::detail {
 
 std::string show(std::string_view s) {
-  static constexpr std::string_view kKeywords[] = {"ply",
-                                                   "format",
-                                                   "ascii",
-                                                   "binary_little_endian",
-                                                   "binary_big_endian",
-                                                   "element",
-                                                   "property",
-                                                   "list",
-                                                   "end_header",
-                                                   "comment",
-                                                   "obj_info",
-                                                   "vertex",
-                                                   "face",
-                                                   "edge",
-                                                   "tristrips",
-                                                   "vertex_indices",
-                                                   "vertex_index",
-                                                   "OFF",
-                                                   "solid",
-                                                   "endsolid",
-                                                   "facet",
-                                                   "normal",
-                                                   "outer",
-                                                   "loop",
-                                                   "endloop",
-                                                   "endfacet"};
+  // clang-format off
+  static constexpr std::string_view kKeywords[] = {
+      "ply", "format", "ascii", "binary_little_endian", "binary_big_endian", "element",
+      "property", "list", "end_header", "comment", "obj_info", "vertex", "face", "edge",
+      "tristrips", "vertex_indices", "vertex_index", "OFF", "solid", "endsolid", "facet",
+      "normal", "outer", "loop", "endloop", "endfacet"};
+  // clang-format on
   std::string out;
   if (std::find(std::begin(kKeywords), std::end(kKeywords), s) != std::end(kKeywords)) {
     out.push_back('\'');

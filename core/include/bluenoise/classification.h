@@ -111,10 +111,10 @@ struct VoteTensors {
   std::vector<Eigen::Matrix3d> small;  ///< radius sigma_s (Paper: equal to `large`)
   /// ScaleAware: the two-cluster spread of the large-scale normals (cluster_spread below);
   /// 1 where the neighbourhood is planar. Paper: empty.
-  std::vector<double> spread;
+  std::vector<float> spread;
   /// ScaleAware: corner_spread() of the large-scale normals where the small tensor shows a
   /// corner; 1 elsewhere. Paper: empty.
-  std::vector<double> corner_spread;
+  std::vector<float> corner_spread;
 };
 
 /// Two normal clusters or a spread? The weighted normals of a neighbourhood, oriented to the
