@@ -210,38 +210,41 @@ class Neighbourhood {
   tbb::enumerable_thread_specific<Scratch> scratch_;
 };
 
-/// cluster_spread() of the faces `around` p (weights A_f exp(-3 d / sigma)) in the frame of the
-/// large tensor: phi in the (e1, e2) plane, the angle to it as off-plane spread.
-double crease_spread_at(const FaceData& faces, const std::vector<Index>& around, const Vec3& p,
-                        const Eigen::Matrix3d& large, double sigma,
-                        std::vector<std::pair<double, double>>& phi_weight) {
+/// Per-thread scratch of the cluster tests: the large-scale weight of each face gathered
+/// around a vertex (A_f exp(-3 d / sigma), as in its tensor) and the lists the tests fill.
+struct ClusterScratch {
+  std::vector<double> weights;
+  std::vector<std::pair<double, double>> phi_weight;
+  std::vector<std::pair<Vec3, double>> normal_weight;
+};
+
+/// cluster_spread() of the faces `around` (weights in s.weights) in the frame of the large
+/// tensor: phi in the (e1, e2) plane, the angle to it as off-plane spread.
+double crease_spread_at(const FaceData& faces, const std::vector<Index>& around,
+                        const Eigen::Matrix3d& large, ClusterScratch& s) {
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
   solver.computeDirect(large);
   const Vec3 e1 = solver.eigenvectors().col(2), e2 = solver.eigenvectors().col(1);
   const Vec3 e3 = solver.eigenvectors().col(0);
-  phi_weight.clear();
+  s.phi_weight.clear();
   double off_plane = 0.0;
-  for (Index f : around) {
-    const Vec3& n = faces.normals[f];
+  for (std::size_t i = 0; i < around.size(); ++i) {
+    const Vec3& n = faces.normals[around[i]];
     const double sign = n.dot(e1) < 0.0 ? -1.0 : 1.0;
-    const double w = faces.areas[f] * std::exp(-(p - faces.centroids[f]).norm() / (sigma / 3.0));
     const double psi = std::asin(std::clamp(n.dot(e3), -1.0, 1.0));
-    off_plane += w * psi * psi;
-    phi_weight.emplace_back(std::atan2(sign * n.dot(e2), sign * n.dot(e1)), w);
+    off_plane += s.weights[i] * psi * psi;
+    s.phi_weight.emplace_back(std::atan2(sign * n.dot(e2), sign * n.dot(e1)), s.weights[i]);
   }
-  return cluster_spread(phi_weight, off_plane);
+  return cluster_spread(s.phi_weight, off_plane);
 }
 
-/// corner_spread() of the faces `around` p, weighted as in crease_spread_at().
-double corner_spread_at(const FaceData& faces, const std::vector<Index>& around, const Vec3& p,
-                        double sigma) {
-  std::vector<std::pair<Vec3, double>> normals;
-  normals.reserve(around.size());
-  for (Index f : around)
-    normals.emplace_back(
-        faces.normals[f],
-        faces.areas[f] * std::exp(-(p - faces.centroids[f]).norm() / (sigma / 3.0)));
-  return corner_spread(normals);
+/// corner_spread() of the faces `around`, weighted as in crease_spread_at().
+double corner_spread_at(const FaceData& faces, const std::vector<Index>& around,
+                        ClusterScratch& s) {
+  s.normal_weight.clear();
+  for (std::size_t i = 0; i < around.size(); ++i)
+    s.normal_weight.emplace_back(faces.normals[around[i]], s.weights[i]);
+  return corner_spread(s.normal_weight);
 }
 }  // namespace
 
@@ -390,10 +393,10 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
     t.spread.assign(count, 1.0f);
     t.corner_spread.assign(count, 1.0f);
   }
-  tbb::enumerable_thread_specific<std::vector<std::pair<double, double>>> angles;
+  tbb::enumerable_thread_specific<ClusterScratch> cluster_scratch;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 256), [&](const auto& range) {
     cancel.check();  // thrown out of parallel_for to the caller
-    auto& phi_weight = angles.local();
+    ClusterScratch& scratch = cluster_scratch.local();
     for (std::size_t vi = range.begin(); vi != range.end(); ++vi) {
       const auto v = static_cast<Index>(vi);
       const Vec3& p = vote_mesh.positions[v];
@@ -408,10 +411,12 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
       const auto own = adjacency.triangles(v);
       Eigen::Matrix3d small = Eigen::Matrix3d::Zero();
       const std::vector<Index>& around = neighbourhood.gather(v).faces;
+      scratch.weights.clear();
       for (Index f : around) {
         const double d = (p - faces.centroids[f]).norm();
         const Eigen::Matrix3d nn = faces.normals[f] * faces.normals[f].transpose();
-        large += faces.areas[f] * std::exp(-d / (sigma / 3.0)) * nn;
+        scratch.weights.push_back(faces.areas[f] * std::exp(-d / (sigma / 3.0)));
+        large += scratch.weights.back() * nn;
         if (two_scales && (d <= sigma_s || std::find(own.begin(), own.end(), f) != own.end()))
           small += faces.areas[f] * std::exp(-d / (sigma_s / 3.0)) * nn;
       }
@@ -422,10 +427,9 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
         // The cluster tests, only where the tensors show a crease or a corner.
         const auto ev = normalised_eigenvalues(large);
         if (ev[1] - ev[2] >= options.sharp_threshold * options.concentration)
-          t.spread[v] =
-              static_cast<float>(crease_spread_at(faces, around, p, large, sigma, phi_weight));
+          t.spread[v] = static_cast<float>(crease_spread_at(faces, around, large, scratch));
         if (normalised_eigenvalues(small)[2] >= options.corner_threshold_small)
-          t.corner_spread[v] = static_cast<float>(corner_spread_at(faces, around, p, sigma));
+          t.corner_spread[v] = static_cast<float>(corner_spread_at(faces, around, scratch));
       }
     }
   });
