@@ -316,48 +316,6 @@ double point_segment_distance(const Vec3& p, const Vec3& a, const Vec3& b, doubl
   return (p - (a + t * ab)).norm();
 }
 
-/// Spreads the low 21 bits of x to every third bit (Morton / Z-order interleaving).
-std::uint64_t spread_bits(std::uint64_t x) {
-  x &= 0x1fffff;
-  x = (x | x << 32) & 0x1f00000000ffffULL;
-  x = (x | x << 16) & 0x1f0000ff0000ffULL;
-  x = (x | x << 8) & 0x100f00f00f00f00fULL;
-  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
-  x = (x | x << 2) & 0x1249249249249249ULL;
-  return x;
-}
-
-/// Renumbers the vertices along a Z-order curve of cubic cells of size `cell`, so that a
-/// geodesic search on M_ref (whose midpoints are appended in split order, scattered over the
-/// mesh) touches memory that is close together. The geometry is unchanged.
-void reorder_along_z_curve(TriangleMesh& mesh, double cell) {
-  const std::size_t nv = mesh.positions.size();
-  if (nv < 2) return;
-  const BoundingBox box = bounding_box(mesh.positions);
-  const double size = std::max({cell, (box.max - box.min).maxCoeff() / double(1 << 21), 1e-300});
-  std::vector<std::pair<std::uint64_t, Index>> keyed(nv);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 4096), [&](const auto& range) {
-    for (std::size_t v = range.begin(); v != range.end(); ++v) {
-      std::uint64_t code = 0;
-      for (int a = 0; a < 3; ++a) {
-        const double c = std::floor((mesh.positions[v][a] - box.min[a]) / size);
-        code |= spread_bits(static_cast<std::uint64_t>(std::clamp(c, 0.0, double(0x1fffff)))) << a;
-      }
-      keyed[v] = {code, static_cast<Index>(v)};
-    }
-  });
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<Index> new_index(nv);
-  std::vector<Vec3> positions(nv);
-  for (std::size_t i = 0; i < nv; ++i) {
-    new_index[keyed[i].second] = static_cast<Index>(i);
-    positions[i] = mesh.positions[keyed[i].second];
-  }
-  mesh.positions = std::move(positions);
-  for (Triangle& t : mesh.triangles)
-    for (Index& v : t) v = new_index[v];
-}
-
 // ---- Sharp features --------------------------------------------------------------------------
 
 struct FeatureEdge {

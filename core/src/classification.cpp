@@ -24,11 +24,12 @@ struct FaceData {
   std::vector<double> areas;
 };
 
-FaceData face_data(const TriangleMesh& mesh) {
+/// Without centroids (M_sub: its searches gather vertices only) a third less memory.
+FaceData face_data(const TriangleMesh& mesh, bool with_centroids = true) {
   FaceData d;
   const std::size_t nf = mesh.triangles.size();
   d.normals.resize(nf);
-  d.centroids.resize(nf);
+  if (with_centroids) d.centroids.resize(nf);
   d.areas.resize(nf);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 4096), [&](const auto& r) {
     for (std::size_t f = r.begin(); f != r.end(); ++f) {
@@ -38,7 +39,8 @@ FaceData face_data(const TriangleMesh& mesh) {
       const double norm = cross.norm();
       d.areas[f] = 0.5 * norm;
       d.normals[f] = norm > 0.0 ? Vec3(cross / norm) : Vec3::Zero();
-      d.centroids[f] = (mesh.positions[a] + mesh.positions[b] + mesh.positions[c]) / 3.0;
+      if (with_centroids)
+        d.centroids[f] = (mesh.positions[a] + mesh.positions[b] + mesh.positions[c]) / 3.0;
     }
   });
   return d;
@@ -59,31 +61,65 @@ std::array<double, 3> normalised_eigenvalues(const Eigen::Matrix3d& tensor) {
 /// / (1 - cos angle)) n_g over the faces g sharing a vertex with f (f included), `iterations`
 /// times. Faces across a crease much sharper than `angle` barely count, so creases stay sharp
 /// while per-face noise averages out. Parallel; each face reads only the previous iteration.
+/// The faces are renumbered in Z order (cells of size `cell`) and their neighbour lists built
+/// once, so each iteration streams through memory; the sums run in the same order as over the
+/// mesh's own numbering, so the result does not depend on it.
 void denoise_normals(const TriangleMesh& mesh, const VertexAdjacency& adjacency, FaceData& faces,
-                     int iterations, double angle_deg, const CancelFlag& cancel) {
+                     int iterations, double angle_deg, double cell, const CancelFlag& cancel) {
+  if (iterations <= 0) return;
   const double scale = 1.0 - std::cos(angle_deg * std::numbers::pi / 180.0);
-  std::vector<Vec3> next(faces.normals.size());
+  const std::size_t nf = faces.normals.size();
+  const std::vector<Index> order = z_order(faces.centroids, cell);
+  std::vector<Index> rank(nf);
+  for (std::size_t i = 0; i < nf; ++i) rank[order[i]] = static_cast<Index>(i);
+  // The faces sharing a vertex with face order[i], each once, in rank numbering: CSR.
+  auto for_each_neighbour = [&](Index f, std::vector<Index>& seen, auto&& visit) {
+    seen.clear();
+    for (Index corner : mesh.triangles[f])
+      for (Index g : adjacency.triangles(corner))
+        if (std::find(seen.begin(), seen.end(), g) == seen.end()) {
+          seen.push_back(g);
+          visit(rank[g]);
+        }
+  };
+  std::vector<std::size_t> start(nf + 1, 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 4096), [&](const auto& r) {
+    std::vector<Index> seen;
+    for (std::size_t i = r.begin(); i != r.end(); ++i)
+      for_each_neighbour(order[i], seen, [&](Index) { ++start[i + 1]; });
+  });
+  for (std::size_t i = 0; i < nf; ++i) start[i + 1] += start[i];
+  std::vector<Index> ring(start[nf]);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 4096), [&](const auto& r) {
+    std::vector<Index> seen;
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      std::size_t k = start[i];
+      for_each_neighbour(order[i], seen, [&](Index g) { ring[k++] = g; });
+    }
+  });
+  std::vector<Vec3> normals(nf), next(nf);
+  std::vector<double> areas(nf);
+  for (std::size_t i = 0; i < nf; ++i) {
+    normals[i] = faces.normals[order[i]];
+    areas[i] = faces.areas[order[i]];
+  }
   for (int it = 0; it < iterations; ++it) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, next.size(), 2048), [&](const auto& r) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 2048), [&](const auto& r) {
       cancel.check();
-      std::vector<Index> seen;
-      for (std::size_t f = r.begin(); f != r.end(); ++f) {
-        const Vec3& n = faces.normals[f];
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        const Vec3& n = normals[i];
         Vec3 sum = Vec3::Zero();
-        seen.clear();
-        for (Index corner : mesh.triangles[f])
-          for (Index g : adjacency.triangles(corner)) {
-            if (std::find(seen.begin(), seen.end(), g) != seen.end()) continue;
-            seen.push_back(g);
-            const Vec3& m = faces.normals[g];
-            sum += faces.areas[g] * std::exp(-(1.0 - n.dot(m)) / scale) * m;
-          }
+        for (std::size_t k = start[i]; k != start[i + 1]; ++k) {
+          const Vec3& m = normals[ring[k]];
+          sum += areas[ring[k]] * std::exp(-(1.0 - n.dot(m)) / scale) * m;
+        }
         const double norm = sum.norm();
-        next[f] = norm > 0.0 ? Vec3(sum / norm) : n;
+        next[i] = norm > 0.0 ? Vec3(sum / norm) : n;
       }
     });
-    faces.normals.swap(next);
+    normals.swap(next);
   }
+  for (std::size_t i = 0; i < nf; ++i) faces.normals[order[i]] = normals[i];
 }
 
 /// A bend vertex has two incident face normals more than ~1e-6 rad apart (up to sign: tensor
@@ -158,7 +194,8 @@ struct Scratch {
 };
 
 /// Gathers the vertices within Euclidean distance sigma of v that are connected to v through
-/// such vertices, and the faces around them whose centroid is within sigma (plus v's own faces).
+/// such vertices, and the faces around them whose centroid is within sigma (plus v's own faces;
+/// no faces when `faces` has no centroids).
 class Neighbourhood {
  public:
   Neighbourhood(const TriangleMesh& mesh, const VertexAdjacency& adjacency, const FaceData& faces,
@@ -166,7 +203,7 @@ class Neighbourhood {
       : mesh_(mesh), adjacency_(adjacency), faces_(faces), sigma_(sigma), scratch_([&] {
           Scratch s;
           s.vertex_stamp.assign(mesh.positions.size(), 0);
-          s.face_stamp.assign(mesh.triangles.size(), 0);
+          s.face_stamp.assign(faces.centroids.empty() ? 0 : mesh.triangles.size(), 0);
           return s;
         }) {}
 
@@ -185,13 +222,14 @@ class Neighbourhood {
     s.vertex_stamp[v] = s.stamp;
     for (std::size_t head = 0; head < s.queue.size(); ++head) {
       const Index u = s.queue[head];
-      for (Index f : adjacency_.triangles(u)) {
-        if (s.face_stamp[f] == s.stamp) continue;
-        if (u == v || (faces_.centroids[f] - p).squaredNorm() <= sigma2) {
-          s.face_stamp[f] = s.stamp;
-          s.faces.push_back(f);
+      if (!faces_.centroids.empty())
+        for (Index f : adjacency_.triangles(u)) {
+          if (s.face_stamp[f] == s.stamp) continue;
+          if (u == v || (faces_.centroids[f] - p).squaredNorm() <= sigma2) {
+            s.face_stamp[f] = s.stamp;
+            s.faces.push_back(f);
+          }
         }
-      }
       for (Index w : adjacency_.neighbors(u)) {
         if (s.vertex_stamp[w] == s.stamp) continue;
         if ((mesh_.positions[w] - p).squaredNorm() > sigma2) continue;
@@ -381,15 +419,15 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
   FaceData faces = face_data(vote_mesh);
   if (two_scales)
     denoise_normals(vote_mesh, adjacency, faces, options.denoise_iterations,
-                    options.denoise_angle_deg, cancel);
+                    options.denoise_angle_deg, sigma, cancel);
   // A neighbourhood without a bend vertex is planar: its tensor is exactly n n^T.
   // Only vertices within sigma of a bend need the sum.
   const NearBend near_bend(vote_mesh.positions, bend_vertices(adjacency, faces), sigma);
   Neighbourhood neighbourhood(vote_mesh, adjacency, faces, sigma);
   VoteTensors t;
-  t.large.assign(count, Eigen::Matrix3d::Zero());
+  t.large.resize(count);
   if (two_scales) {
-    t.small.assign(count, Eigen::Matrix3d::Zero());
+    t.small.resize(count);
     t.spread.assign(count, 1.0f);
     t.corner_spread.assign(count, 1.0f);
   }
@@ -400,12 +438,13 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
     for (std::size_t vi = range.begin(); vi != range.end(); ++vi) {
       const auto v = static_cast<Index>(vi);
       const Vec3& p = vote_mesh.positions[v];
-      Eigen::Matrix3d& large = t.large[v];
+      Eigen::Matrix3d large = Eigen::Matrix3d::Zero();
       if (!near_bend(p)) {
         const auto around = adjacency.triangles(v);
         if (!around.empty())
           large = faces.normals[around[0]] * faces.normals[around[0]].transpose();
-        if (two_scales) t.small[v] = large;
+        t.large[v] = SymmetricTensor::of(large);
+        if (two_scales) t.small[v] = t.large[v];
         continue;
       }
       const auto own = adjacency.triangles(v);
@@ -421,9 +460,10 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
           small += faces.areas[f] * std::exp(-d / (sigma_s / 3.0)) * nn;
       }
       if (const double trace = large.trace(); trace > 0.0) large /= trace;
+      t.large[v] = SymmetricTensor::of(large);
       if (two_scales) {
         if (const double trace = small.trace(); trace > 0.0) small /= trace;
-        t.small[v] = small;
+        t.small[v] = SymmetricTensor::of(small);
         // The cluster tests, only where the tensors show a crease or a corner.
         const auto ev = normalised_eigenvalues(large);
         if (ev[1] - ev[2] >= options.sharp_threshold * options.concentration)
@@ -437,12 +477,46 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
   return t;
 }
 
+SymmetricTensor SymmetricTensor::of(const Eigen::Matrix3d& m) {
+  auto f = [](double x) { return static_cast<float>(x); };
+  return {{f(m(0, 0)), f(m(1, 1)), f(m(2, 2)), f(m(0, 1)), f(m(0, 2)), f(m(1, 2))}};
+}
+
+Eigen::Matrix3d SymmetricTensor::matrix() const {
+  const auto& e = entries;
+  Eigen::Matrix3d m;
+  m << e[0], e[3], e[4], e[3], e[1], e[5], e[4], e[5], e[2];
+  return m;
+}
+
+SymmetricTensor SymmetricTensor::mean(const SymmetricTensor& a, const SymmetricTensor& b) {
+  SymmetricTensor m;
+  for (std::size_t i = 0; i < 6; ++i) m.entries[i] = 0.5f * (a.entries[i] + b.entries[i]);
+  return m;
+}
+
 void interpolate_tensors(VoteTensors& tensors, const std::vector<std::array<Index, 2>>& parents) {
-  for (auto* field : {&tensors.large, &tensors.small})
-    for (const auto& [a, b] : parents) field->push_back(0.5 * ((*field)[a] + (*field)[b]));
+  for (auto* field : {&tensors.large, &tensors.small}) {
+    field->reserve(field->size() + parents.size());
+    for (const auto& [a, b] : parents)
+      field->push_back(SymmetricTensor::mean((*field)[a], (*field)[b]));
+  }
   for (auto* field : {&tensors.spread, &tensors.corner_spread})
     if (!field->empty())
       for (const auto& [a, b] : parents) field->push_back(0.5f * ((*field)[a] + (*field)[b]));
+}
+
+void permute(VoteTensors& tensors, const std::vector<Index>& order) {
+  auto apply = [&](auto& field) {
+    if (field.empty()) return;
+    std::remove_reference_t<decltype(field)> moved(order.size());
+    for (std::size_t i = 0; i < order.size(); ++i) moved[i] = field[order[i]];
+    field = std::move(moved);
+  };
+  apply(tensors.large);
+  apply(tensors.small);
+  apply(tensors.spread);
+  apply(tensors.corner_spread);
 }
 
 namespace {
@@ -518,7 +592,7 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   result.sigma_small = scale_aware ? options.small_fraction * sigma : 0.0;
   result.eigenvalues.resize(n);
   result.classes.assign(n, VertexClass::Smooth);
-  const FaceData faces = face_data(mesh);
+  const FaceData faces = face_data(mesh, false);
   const std::vector<std::uint8_t> is_bend = bend_vertices(adjacency, faces);
   std::vector<std::uint8_t> corner_candidate(n, 0), sharp_candidate(n, 0), unseparated(n, 0);
   std::vector<double> corner_strength(n, 0.0), crease_saliency(n, 0.0);
@@ -528,7 +602,7 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
     options.cancel.check();
     for (std::size_t v = range.begin(); v != range.end(); ++v) {
-      const auto ev = normalised_eigenvalues(tensors.large[v]);
+      const auto ev = normalised_eigenvalues(tensors.large[v].matrix());
       result.eigenvalues[v] = ev;
       if (!scale_aware) {  // the paper's thresholds on the one tensor
         corner_strength[v] = ev[2];
@@ -539,7 +613,7 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
         if (ev[2] >= options.corner_threshold && ring_ev[2] >= ring_corner) corner_candidate[v] = 1;
         continue;
       }
-      const auto small = normalised_eigenvalues(tensors.small[v]);
+      const auto small = normalised_eigenvalues(tensors.small[v].matrix());
       const double crease_small = small[1] - small[2];
       const double crease_large = ev[1] - ev[2];
       crease_saliency[v] = crease_small;
@@ -571,7 +645,7 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
       for (std::size_t v = range.begin(); v != range.end(); ++v) {
         if (!sharp_candidate[v]) continue;
-        const Vec3 along = crease_direction(tensors.small[v]);
+        const Vec3 along = crease_direction(tensors.small[v].matrix());
         const Vec3& p = mesh.positions[v];
         const bool keep =
             std::none_of(adjacency.neighbors(static_cast<Index>(v)).begin(),

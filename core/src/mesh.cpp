@@ -2,10 +2,16 @@
 // Geometric helpers and topological statistics of indexed triangle meshes.
 #include "bluenoise/mesh.h"
 
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/parallel_sort.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 namespace bluenoise {
@@ -137,6 +143,54 @@ BoundingBox bounding_box(const std::vector<Vec3>& points) {
     box.max = box.max.cwiseMax(p);
   }
   return box;
+}
+
+namespace {
+/// Spreads the low 21 bits of x to every third bit (Morton interleaving).
+std::uint64_t spread_bits(std::uint64_t x) {
+  x &= 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+}  // namespace
+
+std::vector<Index> z_order(const std::vector<Vec3>& points, double cell) {
+  const BoundingBox box = bounding_box(points);
+  const double size = std::max({cell, (box.max - box.min).maxCoeff() / double(1 << 21), 1e-300});
+  std::vector<std::pair<std::uint64_t, Index>> keyed(points.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 4096), [&](const auto& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      std::uint64_t code = 0;
+      for (int a = 0; a < 3; ++a) {
+        const double c = std::floor((points[v][a] - box.min[a]) / size);
+        code |= spread_bits(static_cast<std::uint64_t>(std::clamp(c, 0.0, double(0x1fffff)))) << a;
+      }
+      keyed[v] = {code, static_cast<Index>(v)};
+    }
+  });
+  tbb::parallel_sort(keyed.begin(), keyed.end());  // the keys are distinct: one result
+  std::vector<Index> order(points.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = keyed[i].second;
+  return order;
+}
+
+std::vector<Index> reorder_along_z_curve(TriangleMesh& mesh, double cell) {
+  const std::size_t nv = mesh.positions.size();
+  std::vector<Index> order = z_order(mesh.positions, cell);
+  std::vector<Index> new_index(nv);
+  std::vector<Vec3> positions(nv);
+  for (std::size_t i = 0; i < nv; ++i) {
+    new_index[order[i]] = static_cast<Index>(i);
+    positions[i] = mesh.positions[order[i]];
+  }
+  mesh.positions = std::move(positions);
+  for (Triangle& t : mesh.triangles)
+    for (Index& v : t) v = new_index[v];
+  return order;
 }
 
 std::vector<Vec3> vertex_normals(const TriangleMesh& mesh) {

@@ -175,6 +175,7 @@ SamplingMeshes build_meshes(const TriangleMesh& mesh, const PipelineOptions& opt
                                          .max_edge_length = h_vote,
                                          .max_vertices = options.max_subdivided_vertices,
                                          .cancel = options.sampling.cancel});
+    static_cast<void>(reorder_along_z_curve(out.vote->mesh, h_vote));  // see run_pipeline
   }
   out.sub = subdivide_midpoint(vote_first ? out.vote->mesh : mesh, sub_options);
   return out;
@@ -203,28 +204,34 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   report.timings.subdivide = clock.lap();
   finish_stage(options, "subdivide", report.timings.subdivide);
 
+  // Vote-first: the tensors integrated on the vote mesh, interpolated to M_sub's new vertices.
+  VoteTensors tensors;
+  std::size_t vote_vertices = 0;
+  if (meshes.vote) {
+    {
+      const VertexAdjacency vote_adjacency(meshes.vote->mesh);
+      vote_vertices = meshes.vote->mesh.positions.size();
+      tensors = vote_tensors(meshes.vote->mesh, vote_adjacency, vote_vertices, sigma,
+                             options.classification);
+    }
+    meshes.vote.reset();  // its tensors are all classification needs from it
+    interpolate_tensors(tensors, sub.parents);
+  }
+  release(sub.parents);  // nothing after the tensor interpolation reads them
+  // M_sub renumbered along a Z curve: subdivision appends midpoints in split order, scattered
+  // over the surface, and every later stage searches neighbourhoods of it.
+  permute(tensors, reorder_along_z_curve(sub.mesh, report.h_sub));
   const VertexAdjacency adjacency(sub.mesh);
   Classification classification;
   if (!classify) {
     classification = uniform_classification(sub.mesh.positions.size());
-  } else if (meshes.vote) {
-    const SubdividedMesh& vote = *meshes.vote;
-    VoteTensors tensors;
-    {
-      const VertexAdjacency vote_adjacency(vote.mesh);
-      tensors = vote_tensors(vote.mesh, vote_adjacency, vote.mesh.positions.size(), sigma,
-                             options.classification);
-    }
-    const std::size_t vote_vertices = vote.mesh.positions.size();
-    meshes.vote.reset();  // its tensors are all classification needs from it
-    interpolate_tensors(tensors, sub.parents);
-    release(sub.parents);  // nothing after the tensor interpolation reads them
+  } else if (vote_vertices > 0) {
     classification = classify_vertices(sub.mesh, adjacency, tensors, sigma, options.classification);
     classification.vote_vertices = vote_vertices;
+    tensors = {};  // the classes and eigenvalues are all sampling needs
   } else {
     classification = classify_vertices(sub.mesh, adjacency, options.classification);
   }
-  release(sub.parents);
   report.sigma = classification.sigma;
   report.vote_vertices = classification.vote_vertices;
   report.vertex_classes = classification.counts;

@@ -105,10 +105,22 @@ struct Classification {
 /// resolution whatever M_sub's density: sigma is a length, not a ring count.
 [[nodiscard]] double vote_edge_length(const ClassificationOptions& options, double sigma);
 
+/// A symmetric 3x3 tensor kept as its six distinct entries in single precision: 24 bytes
+/// instead of a Matrix3d's 72, and M_sub holds two per vertex. The tensors are summed in double
+/// precision and stored once normalised to trace 1, where float's 1e-7 is far below any
+/// threshold applied to their eigenvalues.
+struct SymmetricTensor {
+  std::array<float, 6> entries{};  ///< xx, yy, zz, xy, xz, yz
+  [[nodiscard]] static SymmetricTensor of(const Eigen::Matrix3d& m);
+  [[nodiscard]] Eigen::Matrix3d matrix() const;
+  /// The entry-wise mean of a and b (interpolation along an edge).
+  [[nodiscard]] static SymmetricTensor mean(const SymmetricTensor& a, const SymmetricTensor& b);
+};
+
 /// Normal voting tensors at two scales for the vertices [0, count) of a vote mesh.
 struct VoteTensors {
-  std::vector<Eigen::Matrix3d> large;  ///< radius sigma
-  std::vector<Eigen::Matrix3d> small;  ///< radius sigma_s (Paper: equal to `large`)
+  std::vector<SymmetricTensor> large;  ///< radius sigma
+  std::vector<SymmetricTensor> small;  ///< radius sigma_s (Paper: equal to `large`)
   /// ScaleAware: the two-cluster spread of the large-scale normals (cluster_spread below);
   /// 1 where the neighbourhood is planar. Paper: empty.
   std::vector<float> spread;
@@ -154,6 +166,10 @@ struct VoteTensors {
 /// Extends per-vertex tensors to midpoint-subdivision vertices: vertex first + i gets the mean
 /// of its parents' tensors (linear interpolation along the edges of the coarser mesh).
 void interpolate_tensors(VoteTensors& tensors, const std::vector<std::array<Index, 2>>& parents);
+
+/// Follows a renumbering of the vertices (reorder_along_z_curve): vertex i gets the tensors of
+/// old vertex order[i]. Empty fields stay empty.
+void permute(VoteTensors& tensors, const std::vector<Index>& order);
 
 /// Classifies the vertices of `mesh` (M_sub) from their tensors (see Classifier).
 [[nodiscard]] Classification classify_vertices(const TriangleMesh& mesh,

@@ -44,6 +44,15 @@ struct BoundingBox {
 [[nodiscard]] Vec3 triangle_normal(const TriangleMesh& mesh, std::size_t t);
 [[nodiscard]] double surface_area(const TriangleMesh& mesh);
 [[nodiscard]] BoundingBox bounding_box(const std::vector<Vec3>& points);
+/// The indices of `points` sorted along a Z-order (Morton) curve of cubic cells of size `cell`
+/// (at least 2^-21 of the bounding box): points close in space come close in the order. Loops
+/// that visit a mesh in this order touch memory that is close together, however the mesh was
+/// numbered (subdivision appends its midpoints in split order, scattered over the surface).
+[[nodiscard]] std::vector<Index> z_order(const std::vector<Vec3>& points, double cell);
+/// Renumbers the vertices of `mesh` in z_order(positions, cell), so that searches over the
+/// surface touch memory that is close together; the geometry is unchanged. Returns the order:
+/// new vertex i is old vertex order[i].
+std::vector<Index> reorder_along_z_curve(TriangleMesh& mesh, double cell);
 /// Area-weighted vertex normals (unit; zero for isolated vertices).
 [[nodiscard]] std::vector<Vec3> vertex_normals(const TriangleMesh& mesh);
 
