@@ -627,6 +627,42 @@ TEST(Reliability, ASurvivorRequeuesTheClaimsOfAnInstanceKilledWhileHoldingThem) 
   fleet.stop_all();
 }
 
+// A stopped (SIGSTOP) instance stops its heartbeat: healthcheck of the whole spool is unhealthy
+// while another instance runs on, healthcheck --instance tells the two apart, and resuming the
+// stopped one makes the spool healthy again. (The heartbeat limit is max(10 s, 3 heartbeats).)
+TEST(Reliability, HealthcheckReportsAStoppedInstanceWhileAnotherRuns) {
+  ServiceHarness h("reliability-sigstop");
+  h.make_layout();
+  Fleet fleet(h, "hc-");
+  ASSERT_TRUE(fleet.start_one_by_one());
+  const std::string spool = "healthcheck --spool " + quoted(h.spool());
+  auto instance = [&](std::size_t i) { return spool + " --instance " + fleet.id(i); };
+  EXPECT_EQ(run_bluenoise(spool).exit_code, 0) << "three running instances";
+
+  ServiceProcess& stopped = fleet.process(0);
+  ASSERT_TRUE(pause_process(stopped.pid()));
+  const auto paused = Clock::now();
+  const bool noticed = poll_until([&] { return run_bluenoise(spool).exit_code == 1; }, 20, 0.5);
+  const double after_s = seconds_since(paused);
+  EXPECT_TRUE(noticed) << "the spool stayed healthy " << after_s << " s after SIGSTOP";
+  EXPECT_GE(after_s, 5.0) << "unhealthy before the heartbeat limit: not because of the stop";
+  EXPECT_EQ(run_bluenoise(instance(0)).exit_code, 1) << "the stopped instance";
+  EXPECT_EQ(run_bluenoise(instance(1)).exit_code, 0) << "a running instance";
+  EXPECT_EQ(run_bluenoise(instance(2)).exit_code, 0) << "a running instance";
+  // The running instances still serve while the other is stopped.
+  Batch batch;
+  add_missing_mesh_jobs(batch, "sigstop", 4);
+  ASSERT_EQ(drop_many(h, batch.files), 0u);
+  EXPECT_TRUE(poll_until([&] { return terminal_count(h) >= 4; }, 20)) << h.spool_summary();
+
+  resume_process(stopped.pid());
+  EXPECT_TRUE(poll_until([&] { return run_bluenoise(spool).exit_code == 0; }, 10, 0.2))
+      << "still unhealthy after SIGCONT\n"
+      << fleet.log_tails();
+  fleet.expect_alive();
+  fleet.stop_all();
+}
+
 // Instances started at the same moment: each takes its lock before creating claimed/<self>/,
 // so another's recovery of "dead" instances cannot remove the folder of one still starting.
 TEST(Reliability, InstancesStartedAtTheSameMomentAllKeepServing) {

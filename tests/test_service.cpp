@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "bluenoise/service/sha256.h"
+#include "bluenoise/service/spool.h"
 #include "cli_runner.h"
 #include "service_harness.h"
 #include "test_support.h"
@@ -167,6 +168,49 @@ TEST(Service, InboxEntriesThatAreNotJobsAreIgnoredOrRejectedWithoutBlocking) {
   EXPECT_TRUE(fs::is_regular_file(inbox / "folder.json" / "inner.json"));
   EXPECT_FALSE(entry_exists(h.result_path(".part.json")));
   EXPECT_FALSE(entry_exists(h.result_path("folder.json")));
+  EXPECT_TRUE(h.alive());
+  EXPECT_EQ(h.stop(SIGTERM), 0);
+}
+
+// A 255-byte inbox name (the longest a file name can be) is claimed under its shortened spool
+// name and rejected as not_a_job at once; it never stalls the claims of the jobs around it
+// (each waited 5 s per retry of the long name while its result name was over NAME_MAX).
+TEST(Service, A255ByteInboxNameIsRejectedAtOnceAndDelaysNoOtherJob) {
+  ServiceHarness h("service-long-name");
+  h.generate_mesh("cube", "cube.ply");
+  h.start();
+  ASSERT_TRUE(wait_until_serving(h));
+  const std::string long_name = std::string(250, 'L') + ".json";
+  ASSERT_EQ(long_name.size(), 255u);
+  const std::string short_name = service::spool_name(long_name);
+  ASSERT_LE(short_name.size(), service::kMaxSpoolNameBytes);
+  // Written under a short name beside the spool, then renamed in (a producer's staging file
+  // name would be over NAME_MAX).
+  auto drop_long = [&](const std::string& name, const std::string& contents) {
+    const fs::path staged = h.root() / "long.staged";
+    write_bytes(staged, contents);
+    fs::rename(staged, h.dir("inbox") / name);
+  };
+  drop_long(long_name, make_job("long", "cube.ply", 100, 1).dump() + "\n");
+  ASSERT_TRUE(h.wait_for_terminal({short_name}, 10));
+  EXPECT_EQ(h.locations(short_name), Strings{"rejected"});
+  const json rejected = h.result(short_name);
+  ASSERT_TRUE(rejected.is_object());
+  EXPECT_EQ(rejected["error"].value("code", ""), "not_a_job") << rejected.dump();
+  EXPECT_TRUE(h.locations(long_name).empty()) << "the long name left the inbox";
+
+  // Jobs one after another, a second long name dropped beside each: no claim waits for it.
+  for (int i = 0; i < 3; ++i) {
+    const std::string id = "after-" + std::to_string(i);
+    drop_long(std::string(249, static_cast<char>('a' + i)) + "x.json", "{}\n");
+    h.submit(make_job(id, "cube.ply", 100, static_cast<std::uint64_t>(i)));
+    ASSERT_TRUE(h.wait_for_terminal({id + ".json"}, 20));
+    const json r = h.result(id + ".json");
+    ASSERT_TRUE(r.is_object()) << id;
+    EXPECT_EQ(r.value("status", ""), "succeeded") << r.dump();
+    EXPECT_LT(r["timings_ms"].value("queue_wait", 1e9), 1000.0) << id << ": " << r.dump();
+  }
+  EXPECT_FALSE(h.log_has("job_deferred")) << "nothing is deferred\n" << h.log_tail();
   EXPECT_TRUE(h.alive());
   EXPECT_EQ(h.stop(SIGTERM), 0);
 }
