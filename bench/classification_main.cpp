@@ -3,7 +3,9 @@
 // (a mesh file or a generated shape name, e.g. cube, cube-noise:0.001) at each N with the
 // pipeline's defaults and prints one tab-separated row per N: count error, class shares (open-
 // boundary samples counted apart), and the samples against the input's dihedral creases (edges
-// whose faces meet at >= 30 degrees): corners hit, precision, recall and the largest crease gap.
+// whose faces meet at >= 30 degrees): corners hit, precision, recall and the largest crease gap
+// (twice the largest distance from a crease point to the nearest corner or sharp sample, in
+// spacings; exact up to 10, and 10 means "no feature sample within 5 spacings").
 // "spacing" is sqrt(|M| / N). Used by run_classification.sh; see docs/classification.md.
 #include <oneapi/tbb/global_control.h>
 
@@ -109,7 +111,7 @@ int run(int argc, char** argv) {
   CLI::App app{"bluenoise-classification: class shares and crease precision per N"};
   std::string input, classifier = "scale-aware";
   std::vector<std::size_t> counts;
-  bool uniform = false, header = false;
+  bool uniform = false, header = false, list_missed = false;
   std::uint64_t seed = 0;
   int threads = 2;
   double concentration = -1, sharp = -1, corner = -1;
@@ -120,6 +122,7 @@ int run(int argc, char** argv) {
   app.add_option("n", counts)->required();
   app.add_flag("--uniform", uniform);
   app.add_flag("--header", header);
+  app.add_flag("--list-missed", list_missed, "print each truth corner without a sample (stderr)");
   app.add_option("--classifier", classifier)->check(CLI::IsMember({"scale-aware", "paper"}));
   app.add_option("--seed", seed);
   app.add_option("--threads", threads);
@@ -151,7 +154,8 @@ int run(int argc, char** argv) {
     const double spacing = std::sqrt(area / static_cast<double>(n));
     const PointGrid crease = edge_points(mesh, edges.crease, 0.05 * spacing, 0.1 * spacing);
     const PointGrid boundary = edge_points(mesh, edges.boundary, tiny * 1e3, tiny * 1e4);
-    PointGrid exact(tiny * 10), features(spacing);
+    // features: cells of 5 spacings, so that its nearest() is exact up to 5 spacings.
+    PointGrid exact(tiny * 10), features(5.0 * spacing);
     std::array<std::size_t, 3> classes{};
     std::size_t on_boundary = 0, sharp_inner = 0, precise = 0;
     for (std::size_t i = 0; i < s.size(); ++i) {
@@ -168,7 +172,13 @@ int run(int argc, char** argv) {
       precise += crease.nearest(s.positions[i]) <= 0.1 * spacing;
     }
     std::size_t hit = 0;
-    for (const Vec3& c : edges.corners) hit += exact.nearest(c) < tiny * 10;
+    for (const Vec3& c : edges.corners) {
+      const bool on = exact.nearest(c) < tiny * 10;
+      hit += on;
+      if (!on && list_missed)
+        std::fprintf(stderr, "N=%zu: no sample on the corner at (%g, %g, %g)\n", n, c.x(), c.y(),
+                     c.z());
+    }
     std::vector<Vec3> along;
     static_cast<void>(edge_points(mesh, edges.crease, 0.05 * spacing, spacing, &along));
     std::size_t covered = 0;
@@ -176,7 +186,7 @@ int run(int argc, char** argv) {
     for (const Vec3& p : along) {
       const double d = features.nearest(p);
       covered += d <= 0.5 * spacing;
-      gap = std::max(gap, std::min(2.0 * d / spacing, 99.0));
+      gap = std::max(gap, std::min(2.0 * d / spacing, 10.0));
     }
     const double inner = static_cast<double>(s.size() - on_boundary);
     const auto pct = [&](double a, double b) { return b > 0 ? 100.0 * a / b : 0.0; };

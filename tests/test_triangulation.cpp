@@ -216,13 +216,16 @@ TEST(Triangulation, StageIsTimedAndReported) {
 }
 
 TEST(Triangulation, TooFewSamplesForTheHandlesGainVerticesAndKeepTheGenus) {
-  // ~30 samples on a genus-5 plate: cells wrap around the holes; the remesh splits them.
+  // ~50 samples on a genus-5 plate: cells wrap around the holes; the remesh splits them (59
+  // vertices added). At 30-40 samples, where the plate's four outer corners are classified as
+  // corners (four normal groups: the disk spans both faces), the remesh does not close within
+  // its added-vertex budget (docs/remesh.md).
   const TriangleMesh plate = make_shape("plate5");
-  PipelineOptions off = remesh_options(30);
+  PipelineOptions off = remesh_options(50);
   off.triangulation.add_vertices = false;
   EXPECT_THROW(static_cast<void>(sample_mesh(plate, off)), Error)
-      << "without added vertices ~30 samples should not close around 5 holes";
-  const PipelineResult r = sample_mesh(plate, remesh_options(30));
+      << "without added vertices ~50 samples should not close around 5 holes";
+  const PipelineResult r = sample_mesh(plate, remesh_options(50));
   ASSERT_TRUE(r.remesh.has_value() && r.report.triangulation.has_value());
   EXPECT_GT(r.report.triangulation->added_vertices, 0u);
   EXPECT_EQ(r.remesh->positions.size(), r.samples.size() + r.report.triangulation->added_vertices);

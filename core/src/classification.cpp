@@ -333,6 +333,54 @@ double cluster_spread(std::vector<std::pair<double, double>>& phi_weight, double
   return std::sqrt((std::max(best_sse, 0.0) + off_plane) / w_all) / separation;
 }
 
+namespace {
+
+/// K-means of the points xy (weights in normals[i].second; Lloyd, farthest-point seeds:
+/// deterministic): the pooled standard deviation over the distance of the closest two means.
+/// Tight groups give ~0; a continuous spread of any k gives ~0.3 or more.
+template <std::size_t K>
+double group_spread(const std::vector<Eigen::Vector2d>& xy,
+                    const std::vector<std::pair<Vec3, double>>& normals, double w_all) {
+  std::array<Eigen::Vector2d, K> centre;
+  centre.fill(xy[0]);
+  for (std::size_t k = 1; k < K; ++k) {
+    double far = -1.0;
+    for (const auto& q : xy) {
+      double d = std::numeric_limits<double>::infinity();
+      for (std::size_t j = 0; j < k; ++j) d = std::min(d, (q - centre[j]).squaredNorm());
+      if (d > far) {
+        far = d;
+        centre[k] = q;
+      }
+    }
+  }
+  double sse = 0.0;
+  for (int it = 0; it < 10; ++it) {
+    std::array<Eigen::Vector2d, K> sum;
+    sum.fill(Eigen::Vector2d::Zero());
+    std::array<double, K> weight{};
+    sse = 0.0;
+    for (std::size_t i = 0; i < xy.size(); ++i) {
+      std::size_t best = 0;
+      for (std::size_t k = 1; k < K; ++k)
+        if ((xy[i] - centre[k]).squaredNorm() < (xy[i] - centre[best]).squaredNorm()) best = k;
+      const double w = normals[i].second;
+      sum[best] += w * xy[i];
+      weight[best] += w;
+      sse += w * (xy[i] - centre[best]).squaredNorm();
+    }
+    for (std::size_t k = 0; k < K; ++k)
+      if (weight[k] > 0.0) centre[k] = sum[k] / weight[k];
+  }
+  double closest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < K; ++i)
+    for (std::size_t j = i + 1; j < K; ++j)
+      closest = std::min(closest, (centre[i] - centre[j]).norm());
+  return closest > 1e-9 ? std::sqrt(sse / w_all) / closest : 1.0;
+}
+
+}  // namespace
+
 double corner_spread(const std::vector<std::pair<Vec3, double>>& normals) {
   // Three faces 120 degrees apart or a cone give 1; a crease 0 (plus noise).
   constexpr double kAroundRatio = 0.3;
@@ -368,43 +416,9 @@ double corner_spread(const std::vector<std::pair<Vec3, double>>& normals) {
   const double radial = axes[0] >= kAroundRatio * axes[1]
                             ? std::sqrt(std::max(a2_sum / w_all - a_mean * a_mean, 0.0)) / a_mean
                             : 1.0;
-  // Three-means (Lloyd, farthest-point seeds: deterministic), spread over the closest pair.
-  std::array<Eigen::Vector2d, 3> centre{xy[0], xy[0], xy[0]};
-  for (std::size_t k = 1; k < 3; ++k) {
-    double far = -1.0;
-    for (const auto& q : xy) {
-      double d = std::numeric_limits<double>::infinity();
-      for (std::size_t j = 0; j < k; ++j) d = std::min(d, (q - centre[j]).squaredNorm());
-      if (d > far) {
-        far = d;
-        centre[k] = q;
-      }
-    }
-  }
-  double sse = 0.0;
-  for (int it = 0; it < 10; ++it) {
-    std::array<Eigen::Vector2d, 3> sum{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(),
-                                       Eigen::Vector2d::Zero()};
-    std::array<double, 3> weight{};
-    sse = 0.0;
-    for (std::size_t i = 0; i < xy.size(); ++i) {
-      std::size_t best = 0;
-      for (std::size_t k = 1; k < 3; ++k)
-        if ((xy[i] - centre[k]).squaredNorm() < (xy[i] - centre[best]).squaredNorm()) best = k;
-      const double w = normals[i].second;
-      sum[best] += w * xy[i];
-      weight[best] += w;
-      sse += w * (xy[i] - centre[best]).squaredNorm();
-    }
-    for (std::size_t k = 0; k < 3; ++k)
-      if (weight[k] > 0.0) centre[k] = sum[k] / weight[k];
-  }
-  double closest = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < 3; ++i)
-    for (std::size_t j = i + 1; j < 3; ++j)
-      closest = std::min(closest, (centre[i] - centre[j]).norm());
-  const double three = closest > 1e-9 ? std::sqrt(sse / w_all) / closest : 1.0;
-  return std::min(radial, three);
+  // Three or four faces meet at a corner (four at a chamfered or a saddle-like corner).
+  return std::min(
+      {radial, group_spread<3>(xy, normals, w_all), group_spread<4>(xy, normals, w_all)});
 }
 
 double vote_edge_length(const ClassificationOptions& options, double sigma) {

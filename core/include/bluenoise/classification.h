@@ -147,8 +147,10 @@ struct VoteTensors {
 /// Normals meeting at a point, or a cap? The weighted (normal, weight) pairs, in azimuthal
 /// equidistant coordinates around their mean, are either concentrated at one angle from the
 /// mean (a cone tip or a symmetric corner: all facets equally inclined; ratio of the standard
-/// deviation of that angle to its mean) or in three tight groups (any corner of three faces:
-/// Lloyd three-means, pooled standard deviation over the distance of the closest two means).
+/// deviation of that angle to its mean) or in three or four tight groups (any corner of three
+/// faces, or four where a chamfer meets it or the disk spans both sides of a thin plate: Lloyd
+/// k-means for k = 3 and 4, pooled standard deviation over the distance of the closest two
+/// means).
 /// Returns the smaller ratio; 1 when the normals cancel. A rounded tip, a saddle, a vertex of
 /// a coarse polyhedron seen over several rings of facets, or isotropic noise spread their
 /// normals over a disk and give >~ 0.3.
