@@ -125,8 +125,11 @@ struct PipelineResult {
 
 /// The meshes the pipeline samples on: M_sub and, when classification integrates its tensors on
 /// a coarser mesh first (auto subdivision finer than kVoteEdgeFraction * sigma), that vote mesh,
-/// which M_sub then refines. sample_mesh frees the vote mesh and M_sub's parents once the
-/// classification has used them (docs/performance.md).
+/// which M_sub then refines. The vote mesh is renumbered along a Z curve (so, unlike a plain
+/// SubdividedMesh, its first vertices are not the input's; M_sub's first vertices are the vote
+/// mesh's); sample_mesh renumbers M_sub the same way once its tensors are interpolated, and frees
+/// the vote mesh and M_sub's parents once the classification has used them
+/// (docs/performance.md).
 struct SamplingMeshes {
   SubdividedMesh sub;
   std::optional<SubdividedMesh> vote;
