@@ -535,7 +535,7 @@ void permute(VoteTensors& tensors, const std::vector<Index>& order) {
 
 namespace {
 
-/// Non-maximum suppression: a corner is the strongest candidate (by `strength`) within sigma;
+/// Non-maximum suppression: a corner is the strongest candidate (by `strength`) within `sigma`;
 /// the others keep the class given before (sharp: they sit on the creases meeting there).
 void keep_strongest_corners(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                             const FaceData& faces, double sigma,
@@ -672,7 +672,9 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
       }
     });
   }
-  keep_strongest_corners(mesh, adjacency, faces, sigma, corner_candidate, corner_strength, result);
+  const double separation = scale_aware ? options.corner_separation * sigma : sigma;
+  keep_strongest_corners(mesh, adjacency, faces, separation, corner_candidate, corner_strength,
+                         result);
   for (VertexClass c : result.classes) ++result.counts[static_cast<std::size_t>(c)];
   return result;
 }

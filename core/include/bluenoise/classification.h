@@ -31,7 +31,7 @@ enum class Classifier {
   ///  - a corner when l3_small >= corner_threshold_small, concentrated the same way, persistent
   ///    (l3_large >= persistence * l3_small: noise averages out in the larger disk), meeting at
   ///    a point (corner_spread() <= max_corner_spread: no rounded tip), and the strongest such
-  ///    candidate within sigma.
+  ///    candidate within corner_separation * sigma.
   /// Normals are denoised before voting (denoise_iterations of a bilateral filter over the
   /// faces sharing a vertex, angle scale denoise_angle_deg), so surface noise of ~0.1% of the
   /// diagonal on a fine tessellation does not make creases (corners: the persistence test).
@@ -74,6 +74,11 @@ struct ClassificationOptions {
   double max_cluster_spread = 0.12;
   /// ScaleAware: a corner's large-scale normals meet at a point: corner_spread() <= this.
   double max_corner_spread = 0.12;
+  /// ScaleAware: corner candidates closer than corner_separation * sigma compete, the strongest
+  /// stays (Paper: within sigma). One corner's candidates lie within about sigma_s of it, so
+  /// sigma / 2 (= R_min) merges them and keeps distinct corners R_min apart: SOCKET's close
+  /// corners, suppressed within sigma, are kept (bench/run_classification.sh).
+  double corner_separation = 0.5;
   int denoise_iterations = 3;
   double denoise_angle_deg = 20.0;
   /// A feature vertex must lie on a bend of M_sub (two of its face normals differ); Paper also
