@@ -92,13 +92,17 @@ CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& 
                                 bool explicit_alpha, SamplingOptions& sampling) {
   const bool normalise = !explicit_alpha && sampling.count == CountMode::Approximate;
   const auto target = static_cast<double>(sampling.target_samples);
+  Sampler sampler(sub, adjacency, classification, sampling);
   CountModel model;
   if (normalise) {
-    model = count_model(sub, adjacency, classification, sampling.c, area, sampling.target_samples);
+    const double r_min = minimum_radius(area, sampling.target_samples, 1.0);
+    std::vector<double> radii(sampler.unit_radii().size());
+    for (std::size_t v = 0; v < radii.size(); ++v) radii[v] = r_min * sampler.unit_radii()[v];
+    model = count_model(sub, adjacency, classification, radii);
     sampling.alpha = alpha_for_count(model, target);
   }
   CountedSampling result;
-  static_cast<SamplingResult&>(result) = sample_surface(sub, adjacency, classification, sampling);
+  static_cast<SamplingResult&>(result) = sampler.sample(sampling);
   result.first_pass_samples = result.samples.size();
   // Corrections: the count behaves like alpha^-p; p from the model for the first correction,
   // from the last two passes after that (a secant step), each step at most a factor 2 in alpha.
@@ -119,7 +123,7 @@ CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& 
     previous_alpha = sampling.alpha;
     previous_count = count;
     sampling.alpha *= std::clamp(std::pow(static_cast<double>(count) / target, 1.0 / p), 0.5, 2.0);
-    SamplingResult next = sample_surface(sub, adjacency, classification, sampling);
+    SamplingResult next = sampler.sample(sampling);
     trials += next.trials;
     passes += next.passes;
     count = next.samples.size();

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "bluenoise/errors.h"
+
 namespace bluenoise {
 
 double minimum_radius(double area, std::size_t n, double alpha) {
@@ -23,10 +25,9 @@ std::vector<double> vertex_radii(const Classification& classification, double r_
 }
 
 CountModel count_model(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
-                       const Classification& classification, const std::array<double, 3>& c,
-                       double area, std::size_t target) {
-  const std::vector<double> radii =
-      vertex_radii(classification, minimum_radius(area, target, 1.0), c);
+                       const Classification& classification, const std::vector<double>& radii) {
+  if (radii.size() != classification.classes.size())
+    throw Error(ErrorCode::Internal, "count_model: one radius per vertex expected");
   const auto& classes = classification.classes;
   CountModel model;
   for (std::size_t v = 0; v < classes.size(); ++v) {

@@ -206,7 +206,26 @@ Vec3 vertex_normal(const TriangleMesh& mesh, const VertexAdjacency& adjacency, I
 SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                               const Classification& classification,
                               const SamplingOptions& options) {
-  const std::size_t n_vertices = mesh.positions.size();
+  return Sampler(mesh, adjacency, classification, options).sample(options);
+}
+
+Sampler::Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                 const Classification& classification, const SamplingOptions& options)
+    : mesh_(mesh),
+      adjacency_(adjacency),
+      classification_(classification),
+      fixed_(options),
+      area_(surface_area(mesh)),
+      unit_radii_(vertex_radii(classification, 1.0, options.c)),
+      order_(candidate_order(classification, options.seed)),
+      search_(mesh, adjacency, options.geodesic),
+      taken_(mesh.positions.size(), 0) {}
+
+SamplingResult Sampler::sample(const SamplingOptions& options) {
+  if (options.seed != fixed_.seed || options.c != fixed_.c ||
+      options.geodesic != fixed_.geodesic || options.conflict != fixed_.conflict)
+    throw Error(ErrorCode::Internal, "Sampler::sample: seed, metric or c changed");
+  const std::size_t n_vertices = mesh_.positions.size();
   const std::size_t target = options.target_samples;
   if (target == 0) throw Error(ErrorCode::Usage, "the target sample count must be at least 1");
   if (!(options.alpha > 0.0)) throw Error(ErrorCode::Usage, "alpha must be positive");
@@ -215,12 +234,15 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
                                       " samples but M_sub has only " + std::to_string(n_vertices) +
                                       " vertices; use a finer --subdivision");
   SamplingResult result;
-  result.r_min = minimum_radius(surface_area(mesh), target, options.alpha);
-  const std::vector<double> radii = vertex_radii(classification, result.r_min, options.c);
-  const std::vector<Index> order = candidate_order(classification, options.seed);
-  GeodesicSearch search(mesh, adjacency, options.geodesic);
-  ConflictRegion region(search, options.conflict);
-  std::vector<std::uint8_t> taken(n_vertices, 0);
+  result.r_min = minimum_radius(area_, target, options.alpha);
+  // r_min * (R / R_min at R_min = 1): the same doubles as vertex_radii(classification, r_min, c).
+  std::vector<double> radii(unit_radii_.size());
+  for (std::size_t v = 0; v < radii.size(); ++v) radii[v] = result.r_min * unit_radii_[v];
+  const Classification& classification = classification_;
+  const TriangleMesh& mesh = mesh_;
+  const std::vector<Index>& order = order_;
+  ConflictRegion region(search_, options.conflict);
+  std::vector<std::uint8_t>& taken = taken_;
 
   // Exact mode starts ~4% above the calibrated radius so one pass lands a little under N,
   // then fills the largest gaps. A pass that still overshoots is redone at a larger radius.
@@ -261,7 +283,7 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
   SampleSet& s = result.samples;
   for (Index v : result.vertices) {
     s.positions.push_back(mesh.positions[v]);
-    s.normals.push_back(vertex_normal(mesh, adjacency, v));
+    s.normals.push_back(vertex_normal(mesh, adjacency_, v));
     s.classes.push_back(classification.classes[v]);
     s.radii.push_back(final_radii[v]);
     ++result.counts[static_cast<std::size_t>(classification.classes[v])];

@@ -49,10 +49,10 @@ struct CountModel {
   }
 };
 
+/// `radii`: the radius field at alpha = 1 (vertex_radii() with R_min = minimum_radius(area, N, 1)).
 [[nodiscard]] CountModel count_model(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                                      const Classification& classification,
-                                     const std::array<double, 3>& c, double area,
-                                     std::size_t target);
+                                     const std::vector<double>& radii);
 
 /// The alpha with model.expected(alpha) = target (the positive root of the quadratic in
 /// 1 / alpha). When the corners alone reach the target, the alpha of the area and length terms

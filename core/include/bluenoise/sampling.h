@@ -88,4 +88,31 @@ struct SamplingResult {
                                             const Classification& classification,
                                             const SamplingOptions& options);
 
+/// sample_surface() for several passes over one M_sub (the pipeline's count corrections): what
+/// does not depend on N or alpha (M_sub's area, the radius field at R_min = 1, the candidate
+/// order, the search's buffers and edge lengths) is computed once, at construction. sample()
+/// gives the same result as sample_surface() with the same options; the seed, metric and c must
+/// be those given at construction (Error(Internal) otherwise). `mesh`, `adjacency` and
+/// `classification` must outlive the Sampler.
+class Sampler {
+ public:
+  Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+          const Classification& classification, const SamplingOptions& options);
+  [[nodiscard]] SamplingResult sample(const SamplingOptions& options);
+  /// R(v) / R_min: vertex_radii() at R_min = 1.
+  [[nodiscard]] const std::vector<double>& unit_radii() const { return unit_radii_; }
+  [[nodiscard]] double area() const { return area_; }
+
+ private:
+  const TriangleMesh& mesh_;
+  const VertexAdjacency& adjacency_;
+  const Classification& classification_;
+  SamplingOptions fixed_;
+  double area_;
+  std::vector<double> unit_radii_;
+  std::vector<Index> order_;
+  GeodesicSearch search_;
+  std::vector<std::uint8_t> taken_;
+};
+
 }  // namespace bluenoise
