@@ -3,9 +3,9 @@
 # Class shares, crease precision/recall and count error for every shared mesh and the generated
 # known-answer shapes, with the default options (bench/classification_main.cpp explains the
 # columns). Writes bench/results/classification.md. Also the count calibration: the count_err
-# column of the smooth meshes (area term) and the CAD parts (length term) shows whether
-# kAreaPacking / kLengthPacking in core/include/bluenoise/radius.h still hold (passes = 1 when
-# the first pass lands within 3%).
+# column of the smooth meshes (area term) and the CAD parts (simulated crease term) shows how
+# well the count model of core/include/bluenoise/radius.h predicts the first pass (passes = 1
+# when it lands within 3%).
 #   [BENCH_OUT=NAME.md] bench/run_classification.sh [N...]   (default: 1000 2000 20000; armadillo
 #   skips 20000; NAME.md: the result file, default classification.md)
 set -euo pipefail

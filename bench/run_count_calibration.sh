@@ -4,8 +4,8 @@
 # core/include/bluenoise/radius.h): a maximal pass with a constant conflict radius R over an area
 # A gives about kAreaPacking * A / R^2 samples. Runs `bluenoise sample --uniform` (R = 2 R_min
 # everywhere) at a fixed alpha on the generated sphere and a flat-faced cube for several N and
-# seeds and prints count * R^2 / A per run and the median. The 1D constant (kLengthPacking) is
-# Rényi's parking constant, 0.7476: random sequential adsorption on a line with spacing R.
+# seeds and prints count * R^2 / A per run and the median. (Creases have no constant: the count
+# model simulates the feature phase, radius.h.)
 # Writes bench/results/count_calibration.md and .csv.
 # Usage: bench/run_count_calibration.sh [BLUENOISE_BINARY]
 set -euo pipefail

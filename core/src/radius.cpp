@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
+#include <unordered_map>
 
 #include "bluenoise/errors.h"
 
@@ -24,34 +26,97 @@ std::vector<double> vertex_radii(const Classification& classification, double r_
   return radii;
 }
 
-CountModel count_model(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
-                       const Classification& classification, const std::vector<double>& radii) {
-  if (radii.size() != classification.classes.size())
-    throw Error(ErrorCode::Internal, "count_model: one radius per vertex expected");
-  const auto& classes = classification.classes;
-  CountModel model;
-  for (std::size_t v = 0; v < classes.size(); ++v) {
-    const auto vi = static_cast<Index>(v);
-    switch (classes[v]) {
-      case VertexClass::Corner:
-        model.corners += 1.0;
-        break;
-      case VertexClass::Sharp: {
-        double length = 0.0;
-        for (Index u : adjacency.neighbors(vi))
-          if (classes[u] != VertexClass::Smooth)
-            length += 0.5 * (mesh.positions[u] - mesh.positions[v]).norm();
-        model.length_term += kLengthPacking * length / radii[v];
-        break;
-      }
-      case VertexClass::Smooth: {
-        double a = 0.0;
-        for (Index f : adjacency.triangles(vi)) a += triangle_area(mesh, f) / 3.0;
-        model.area_term += kAreaPacking * a / (radii[v] * radii[v]);
-        break;
-      }
-    }
+namespace {
+
+/// Sample positions hashed into cubes of side `cell`: every sample within `cell` of a point is
+/// in the 27 cubes around the point's.
+class SampleGrid {
+ public:
+  explicit SampleGrid(double cell) : inverse_(1.0 / cell) {}
+  void insert(const Vec3& p, Index v) { cells_[key(p, 0, 0, 0)].push_back(v); }
+  /// True when pred(s) holds for a sample s in the 27 cubes around p.
+  template <class Pred>
+  bool any_near(const Vec3& p, Pred&& pred) const {
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = cells_.find(key(p, dx, dy, dz));
+          if (it != cells_.end() && std::any_of(it->second.begin(), it->second.end(), pred))
+            return true;
+        }
+    return false;
   }
+
+ private:
+  [[nodiscard]] std::uint64_t key(const Vec3& p, int dx, int dy, int dz) const {
+    auto part = [&](double x, int d) {
+      const auto c = static_cast<std::int64_t>(std::floor(x * inverse_)) + d;
+      return static_cast<std::uint64_t>(std::clamp<std::int64_t>(c, -(1 << 20), (1 << 20) - 1) +
+                                        (1 << 20));
+    };
+    return part(p.x(), dx) | part(p.y(), dy) << 21 | part(p.z(), dz) << 42;
+  }
+  double inverse_;
+  std::unordered_map<std::uint64_t, std::vector<Index>> cells_;
+};
+
+/// Smooth vertices probed for the area the crease samples take (every k-th in index order,
+/// which after the Z-order renumbering is spread evenly over the surface).
+constexpr std::size_t kExclusionProbes = 40000;
+
+}  // namespace
+
+CountModel count_model(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                       const Classification& classification, const std::vector<double>& radii,
+                       const std::vector<Index>& order) {
+  const auto& classes = classification.classes;
+  if (radii.size() != classes.size() || order.size() != classes.size())
+    throw Error(ErrorCode::Internal, "count_model: one radius per vertex expected");
+  const auto& p = mesh.positions;
+  auto vertex_area = [&](Index v) {
+    double a = 0.0;
+    for (Index f : adjacency.triangles(v)) a += triangle_area(mesh, f) / 3.0;
+    return a;
+  };
+  CountModel model;
+  // The feature phase, simulated: corners, then sharp vertices in the pass's order, each kept
+  // unless a kept one lies within max of their radii (chord). Its count at alpha = 1 is the
+  // crease term (the count of a crease scales as 1 / alpha).
+  SampleGrid grid(*std::max_element(radii.begin(), radii.end()));
+  auto near_feature_sample = [&](Index v) {
+    return grid.any_near(p[v], [&](Index s) {
+      return (p[s] - p[v]).squaredNorm() < std::pow(std::max(radii[s], radii[v]), 2);
+    });
+  };
+  double crease_samples = 0.0;
+  for (Index v : order) {
+    if (classes[v] == VertexClass::Smooth) break;  // the order: corners, sharp, smooth
+    if (classes[v] == VertexClass::Corner) {
+      model.corners += 1.0;
+    } else if (near_feature_sample(v)) {
+      continue;
+    } else {
+      crease_samples += 1.0;
+    }
+    grid.insert(p[v], v);
+  }
+  // Smooth vertices: their area at kAreaPacking / R^2, less the strip the crease samples take
+  // (smooth vertices within max(R) of one: a width that scales as alpha, so that part of the
+  // area term moves to the 1 / alpha term).
+  std::size_t smooth = 0;
+  for (VertexClass c : classes) smooth += c == VertexClass::Smooth;
+  const std::size_t stride = std::max<std::size_t>(1, smooth / kExclusionProbes);
+  double taken_by_creases = 0.0;
+  std::size_t seen = 0;
+  for (std::size_t v = 0; v < classes.size(); ++v) {
+    if (classes[v] != VertexClass::Smooth) continue;
+    const auto vi = static_cast<Index>(v);
+    const double term = kAreaPacking * vertex_area(vi) / (radii[v] * radii[v]);
+    model.area_term += term;
+    if (seen++ % stride == 0 && near_feature_sample(vi))
+      taken_by_creases += term * static_cast<double>(stride);
+  }
+  model.length_term = crease_samples - taken_by_creases;
   return model;
 }
 

@@ -3,6 +3,7 @@
 // dart-throwing pass lands near the requested count N (docs/classification.md, "Counts").
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <vector>
@@ -20,21 +21,23 @@ namespace bluenoise {
 [[nodiscard]] std::vector<double> vertex_radii(const Classification& classification, double r_min,
                                                const std::array<double, 3>& c);
 
-/// Packing constants of a maximal dart-throwing pass (kept here, in one place):
-///  - 2D: a region of area A where the conflict radius is R receives kAreaPacking * A / R^2
-///    samples (bench/run_count_calibration.sh measures it on the generated sphere and cube:
-///    0.65 in bench/results/count_calibration.md; random sequential adsorption of disks of
-///    radius R/2 jams at coverage 0.547, i.e. 0.70 / R^2, without the restriction to vertices);
-///  - 1D: a crease of length L with radius R receives kLengthPacking * L / R samples (Rényi's
-///    parking constant, 0.7476).
-/// Every corner is one sample.
+/// Packing constant of a maximal dart-throwing pass: a region of area A where the conflict
+/// radius is R receives kAreaPacking * A / R^2 samples (bench/run_count_calibration.sh measures
+/// it on the generated sphere and cube: 0.65 in bench/results/count_calibration.md; random
+/// sequential adsorption of disks of radius R/2 jams at coverage 0.547, i.e. 0.70 / R^2, without
+/// the restriction to vertices). Creases are not modelled by a constant but simulated (below):
+/// on a subdivided crease the sharp vertices form bands two or three vertices wide, so a length
+/// summed from their edges overstated the crease length ~2.5x (FANDISK, N = 1000).
 inline constexpr double kAreaPacking = 0.66;
-inline constexpr double kLengthPacking = 0.75;
 
 /// Expected count of one approximate pass as a function of alpha, for the radius field
 /// alpha * sqrt(|M| / (pi N)) * f(v): E(alpha) = area_term / alpha^2 + length_term / alpha +
-/// corners. Smooth vertices contribute their area (a third of their faces'), sharp vertices
-/// their share of crease length (half of their edges to other feature vertices).
+/// corners. The area term: smooth vertices' area (a third of their faces') at kAreaPacking / R^2.
+/// The 1 / alpha term: the crease samples of a simulated feature phase at alpha = 1 (corners,
+/// then sharp vertices in the pass's order, with the chord for the distance), less the area
+/// term of the smooth vertices within max(R) of one of them (the strip along the creases where
+/// no smooth sample fits; its width scales as alpha). Measured on the shared meshes this halves
+/// the first pass's miss on CAD parts at small N (docs/classification.md, "Counts").
 struct CountModel {
   double area_term = 0.0;
   double length_term = 0.0;
@@ -45,14 +48,16 @@ struct CountModel {
   /// -d log(E - corners) / d log(alpha): between 1 (creases only) and 2 (area only).
   [[nodiscard]] double exponent(double alpha) const {
     const double a = area_term / (alpha * alpha), b = length_term / alpha;
-    return a + b > 0.0 ? (2.0 * a + b) / (a + b) : 2.0;
+    return a + b > 0.0 ? std::clamp((2.0 * a + b) / (a + b), 1.0, 3.0) : 2.0;
   }
 };
 
-/// `radii`: the radius field at alpha = 1 (vertex_radii() with R_min = minimum_radius(area, N, 1)).
+/// `radii`: the radius field at alpha = 1 (vertex_radii() with R_min = minimum_radius(area, N, 1));
+/// `order`: the pass's candidate order (Sampler::order()).
 [[nodiscard]] CountModel count_model(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                                      const Classification& classification,
-                                     const std::vector<double>& radii);
+                                     const std::vector<double>& radii,
+                                     const std::vector<Index>& order);
 
 /// The alpha with model.expected(alpha) = target (the positive root of the quadratic in
 /// 1 / alpha). When the corners alone reach the target, the alpha of the area and length terms

@@ -102,6 +102,8 @@ class Sampler {
   /// R(v) / R_min: vertex_radii() at R_min = 1.
   [[nodiscard]] const std::vector<double>& unit_radii() const { return unit_radii_; }
   [[nodiscard]] double area() const { return area_; }
+  /// The candidate order: corners, then sharp, then smooth vertices, each class shuffled.
+  [[nodiscard]] const std::vector<Index>& order() const { return order_; }
 
  private:
   const TriangleMesh& mesh_;
