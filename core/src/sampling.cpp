@@ -222,8 +222,8 @@ Sampler::Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
       taken_(mesh.positions.size(), 0) {}
 
 SamplingResult Sampler::sample(const SamplingOptions& options) {
-  if (options.seed != fixed_.seed || options.c != fixed_.c ||
-      options.geodesic != fixed_.geodesic || options.conflict != fixed_.conflict)
+  if (options.seed != fixed_.seed || options.c != fixed_.c || options.geodesic != fixed_.geodesic ||
+      options.conflict != fixed_.conflict)
     throw Error(ErrorCode::Internal, "Sampler::sample: seed, metric or c changed");
   const std::size_t n_vertices = mesh_.positions.size();
   const std::size_t target = options.target_samples;
