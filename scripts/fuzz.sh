@@ -34,6 +34,7 @@ fi
 echo "== configure and build $build (clang, libFuzzer, ASan+UBSan)"
 # -Werror stays off: this build hunts bugs, the gcc builds of scripts/test.sh gate warnings.
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DBLUENOISE_WERROR=OFF -DBLUENOISE_BUILD_TESTS=ON -DBLUENOISE_BUILD_BENCH=OFF \
   -DBLUENOISE_SANITIZE=address,undefined,fuzzer-no-link -DBLUENOISE_FUZZ=ON >/dev/null
 ninja -C "$build" -j "$jobs" fuzz_job fuzz_mesh

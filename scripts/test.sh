@@ -59,8 +59,13 @@ grep -v -e 'level=warning msg="Error validating CNI' -e 'unable to get systemd c
 [ "$container_status" -eq 0 ]
 stage_done "podman image (the rest of it)"
 
+# The sanitizer builds use -O1 -g1 (line tables, no variable info): half the compile time of
+# RelWithDebInfo's -O2 -g on these 2 cores (measured per file: 38 against 87 s of CPU for
+# classification.cpp under ASan), for tests ~20% slower; reports keep function, file and line.
+sanitizer_flags=(-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG")
+
 echo "== ASan+UBSan build and tests"
-BUILD_DIR="$root/build-asan" BUILD_TYPE=RelWithDebInfo bash scripts/build.sh \
+BUILD_DIR="$root/build-asan" BUILD_TYPE=RelWithDebInfo bash scripts/build.sh "${sanitizer_flags[@]}" \
   -DBLUENOISE_WERROR=ON -DBLUENOISE_SANITIZE=address,undefined -DBLUENOISE_BUILD_TESTS=ON \
   -DBLUENOISE_BUILD_BENCH=OFF
 # The whole-pipeline known answers that take longest run in the release stage only: their code
@@ -82,7 +87,7 @@ echo "== ThreadSanitizer build (against a oneTBB rebuilt with TSan) and the conc
 bash scripts/tsan-tbb.sh "$root/build-tbb-tsan"
 tsan_tests=(test_scheduler test_file_system test_classification test_service test_run_one
   test_crash_recovery test_reliability test_faults)
-cmake -S "$root" -B "$root/build-tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+cmake -S "$root" -B "$root/build-tsan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "${sanitizer_flags[@]}" \
   -DCMAKE_PREFIX_PATH="$root/build-tbb-tsan" -DBLUENOISE_WERROR=ON -DBLUENOISE_SANITIZE=thread \
   -DBLUENOISE_BUILD_TESTS=ON -DBLUENOISE_BUILD_BENCH=OFF >/dev/null
 cmake --build "$root/build-tsan" -j 2 --target bluenoise "${tsan_tests[@]}"
