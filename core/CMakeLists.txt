@@ -1,7 +1,18 @@
 # SPDX-License-Identifier: MIT
 add_library(bluenoise_core
   src/mesh.cpp
-  src/mesh_io.cpp
+  src/io/file_bytes.cpp
+  src/io/mesh_builder.cpp
+  src/io/ply_format.cpp
+  src/io/read_mesh.cpp
+  src/io/read_obj.cpp
+  src/io/read_off.cpp
+  src/io/read_ply.cpp
+  src/io/read_stl.cpp
+  src/io/write_mesh.cpp
+  src/io/write_obj.cpp
+  src/io/write_off.cpp
+  src/io/write_ply.cpp
   src/mesh_repair.cpp
   src/shapes.cpp
   src/subdivision.cpp
@@ -12,7 +23,6 @@ add_library(bluenoise_core
   src/sampling.cpp
   src/pipeline.cpp
   src/analysis.cpp
-  src/ply_format.cpp
   src/triangle_tree.cpp
   src/triangulation.cpp
   src/spectrum.cpp

@@ -28,7 +28,7 @@
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_topology.h"
 #include "bluenoise/subdivision.h"
-#include "ply_format.h"
+#include "io/ply_format.h"
 
 namespace bluenoise {
 namespace {

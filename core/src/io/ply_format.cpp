@@ -96,16 +96,6 @@ bool parse_count(std::string_view token, bool prefix, std::int64_t& out) {
   return prefix || ptr == last;
 }
 
-template <typename T>
-T load(const unsigned char* p, bool swap) {
-  std::array<unsigned char, sizeof(T)> raw;
-  std::memcpy(raw.data(), p, sizeof(T));
-  if (swap) std::reverse(raw.begin(), raw.end());
-  T value;
-  std::memcpy(&value, raw.data(), sizeof(T));
-  return value;
-}
-
 }  // namespace
 
 std::optional<PlyScalar> ply_scalar(std::string_view s) {
@@ -246,22 +236,22 @@ bool PlyBinaryReader::read(PlyScalar t, double& out) {
       out = *p_;
       break;
     case PlyScalar::Int16:
-      out = load<std::int16_t>(p_, swap_);
+      out = load_bytes<std::int16_t>(p_, swap_);
       break;
     case PlyScalar::Uint16:
-      out = load<std::uint16_t>(p_, swap_);
+      out = load_bytes<std::uint16_t>(p_, swap_);
       break;
     case PlyScalar::Int32:
-      out = load<std::int32_t>(p_, swap_);
+      out = load_bytes<std::int32_t>(p_, swap_);
       break;
     case PlyScalar::Uint32:
-      out = load<std::uint32_t>(p_, swap_);
+      out = load_bytes<std::uint32_t>(p_, swap_);
       break;
     case PlyScalar::Float32:
-      out = load<float>(p_, swap_);
+      out = load_bytes<float>(p_, swap_);
       break;
     case PlyScalar::Float64:
-      out = load<double>(p_, swap_);
+      out = load_bytes<double>(p_, swap_);
       break;
   }
   p_ += n;

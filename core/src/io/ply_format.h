@@ -1,10 +1,13 @@
 // SPDX-License-Identifier: MIT
 // Internal: the text scanning helpers and the PLY header model, header parser and body scalar
-// readers shared by the mesh reader (mesh_io.cpp) and the point-set reader (analysis.cpp).
+// readers shared by the mesh readers (io/read_*.cpp) and the point-set reader (analysis.cpp).
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -47,6 +50,18 @@ class LineScanner {
   std::size_t pos_ = 0;
   std::size_t line_ = 0;
 };
+
+/// The value of type T stored at `p`, its bytes reversed first when `swap` (the file's byte
+/// order differs from the machine's). `p` need not be aligned.
+template <typename T>
+T load_bytes(const unsigned char* p, bool swap) {
+  std::array<unsigned char, sizeof(T)> raw;
+  std::memcpy(raw.data(), p, sizeof(T));
+  if (swap) std::reverse(raw.begin(), raw.end());
+  T value;
+  std::memcpy(&value, raw.data(), sizeof(T));
+  return value;
+}
 
 enum class PlyScalar { Int8, Uint8, Int16, Uint16, Int32, Uint32, Float32, Float64 };
 
