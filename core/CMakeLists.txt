@@ -24,7 +24,15 @@ add_library(bluenoise_core
   src/pipeline.cpp
   src/analysis.cpp
   src/triangle_tree.cpp
-  src/triangulation.cpp
+  src/remesh/add_vertices.cpp
+  src/remesh/dual.cpp
+  src/remesh/flips.cpp
+  src/remesh/hausdorff.cpp
+  src/remesh/labelling.cpp
+  src/remesh/relax.cpp
+  src/remesh/repair.cpp
+  src/remesh/triangulate.cpp
+  src/remesh/verify.cpp
   src/spectrum.cpp
   src/svg_plot.cpp
 )

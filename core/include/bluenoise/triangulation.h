@@ -38,10 +38,9 @@
 //   when a sample lies on it: three samples on one straight crease segment, the outer two
 //   joined by a feature edge, make a flat triangle; the flip removes it and the crease then
 //   runs through the middle sample (its two edges become the feature edges). By default
-//   vertices never move: vertex i of the output is sample i, at the sample. (Measured:
-//   raising max_flip_dihedral_deg from 12 to 45 degrees leaves FANDISK's quality at N = 1000
-//   unchanged; the poor triangles come from the sampling itself, crease samples being about
-//   twice as dense as the smooth ones next to them.)
+//   vertices never move: vertex i of the output is sample i, at the sample. The dihedral bound
+//   is kept small: the poor triangles come from the sampling itself, not from the bound
+//   (docs/remesh.md, "Measured").
 // - Relaxation (opt-in, relax_iterations > 0, `--relax K`): for users who want the remesh more
 //   than the exact samples. K Gauss-Seidel passes of tangential Lloyd relaxation, each followed
 //   by the flips: a smooth vertex on no crease or boundary edge moves to the area-weighted
@@ -93,8 +92,8 @@ namespace bluenoise {
 /// 1e-3 is a triangle whose smallest angle is about 0.03 degrees).
 inline constexpr double kDegenerateQuality = 1e-3;
 
-/// The most relaxation passes a caller may ask for (`--relax`, outputs.mesh_relax); the gain
-/// stops after about 5 (bench/results/triangulation.md).
+/// The most relaxation passes a caller may ask for (`--relax`, outputs.mesh_relax); a bound on
+/// the work, well past where the gain stops (docs/remesh.md, "Measured").
 inline constexpr int kMaxRelaxIterations = 100;
 
 /// The remesh adds at most max(kMinAddedVertices, N / 2) vertices to N samples; past that the
