@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 add_library(bluenoise_core
   src/mesh.cpp
+  src/detail/mesh_tables.cpp
   src/io/file_bytes.cpp
   src/io/mesh_builder.cpp
   src/io/ply_format.cpp

@@ -203,7 +203,9 @@ PointCloud parse_point_cloud(const std::string& bytes, const std::string& name) 
 // ---- Uniform hash grid -----------------------------------------------------------------------
 
 /// Points bucketed in cubic cells of one size; cells are found through a hash map of packed
-/// integer coordinates, so memory is proportional to the number of non-empty cells.
+/// integer coordinates, so memory is proportional to the number of non-empty cells. Built once
+/// over a fixed point set for nearest-point and box queries; the repair's welding grid
+/// (mesh_repair.cpp) is filled while it is searched and only looks one cell around.
 class PointGrid {
  public:
   PointGrid(const std::vector<Vec3>& points, double cell) : points_(points) {

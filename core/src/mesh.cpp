@@ -14,73 +14,16 @@
 #include <utility>
 #include <vector>
 
+#include "detail/mesh_tables.h"
+
 namespace bluenoise {
 
 namespace {
 
 constexpr std::int64_t kNone = -1;
 
-class UnionFind {
- public:
-  explicit UnionFind(std::size_t n) : parent_(n, 0) {
-    std::iota(parent_.begin(), parent_.end(), std::size_t{0});
-  }
-  std::size_t find(std::size_t x) {
-    while (parent_[x] != x) {
-      parent_[x] = parent_[parent_[x]];
-      x = parent_[x];
-    }
-    return x;
-  }
-  void unite(std::size_t a, std::size_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
-  }
-
- private:
-  std::vector<std::size_t> parent_;
-};
-
-/// Undirected edges of a triangle soup: corners (3 * face + local edge, the edge running from
-/// corner `local` to corner `local + 1`) grouped by edge, groups ordered by (min, max) vertex.
-struct EdgeTable {
-  std::vector<std::uint32_t> corners;    // grouped corners
-  std::vector<std::size_t> group_begin;  // group g is corners[group_begin[g], group_begin[g+1])
-};
-
-EdgeTable build_edge_table(const TriangleMesh& mesh) {
-  const auto& tris = mesh.triangles;
-  const std::size_t nv = mesh.positions.size();
-  // Bucket the corners by the smaller vertex of their edge (counting sort), then sort each small
-  // bucket by (larger vertex, corner) packed in one integer: linear in practice, deterministic.
-  std::vector<std::size_t> start(nv + 1, 0);
-  for (const auto& t : tris)
-    for (int i = 0; i < 3; ++i) ++start[std::min(t[i], t[(i + 1) % 3]) + 1];
-  std::partial_sum(start.begin(), start.end(), start.begin());
-  std::vector<std::uint64_t> bucket(3 * tris.size());
-  std::vector<std::size_t> fill(start.begin(), start.end() - 1);
-  for (std::size_t f = 0; f < tris.size(); ++f)
-    for (int i = 0; i < 3; ++i) {
-      const Index a = tris[f][i];
-      const Index b = tris[f][(i + 1) % 3];
-      bucket[fill[std::min(a, b)]++] = (std::uint64_t{std::max(a, b)} << 32) | (3 * f + i);
-    }
-  EdgeTable table;
-  table.corners.reserve(bucket.size());
-  for (std::size_t v = 0; v < nv; ++v) {
-    const auto first = bucket.begin() + static_cast<std::ptrdiff_t>(start[v]);
-    const auto last = bucket.begin() + static_cast<std::ptrdiff_t>(start[v + 1]);
-    std::sort(first, last);
-    for (auto it = first; it != last; ++it) {
-      if (it == first || (*it >> 32) != (*(it - 1) >> 32))
-        table.group_begin.push_back(table.corners.size());
-      table.corners.push_back(static_cast<std::uint32_t>(*it & 0xffffffffu));
-    }
-  }
-  table.group_begin.push_back(table.corners.size());
-  return table;
-}
+using detail::EdgeTable;
+using detail::UnionFind;
 
 /// Counts boundary loops by walking boundary half-edges around each vertex's fan; this resolves
 /// loops pinched at one vertex. Needs an edge-manifold, consistently oriented mesh.
@@ -219,7 +162,7 @@ TopologyStats topology_stats(const TriangleMesh& mesh) {
     for (Index v : t) referenced[v] = true;
   stats.vertices = static_cast<std::size_t>(std::count(referenced.begin(), referenced.end(), true));
 
-  const EdgeTable table = build_edge_table(mesh);
+  const EdgeTable table = detail::build_edge_table(mesh.triangles, mesh.positions.size());
   const std::size_t groups = table.group_begin.size() - 1;
   stats.edges = groups;
   std::vector<std::int64_t> twin(3 * tris.size(), kNone);

@@ -15,76 +15,24 @@
 #include <vector>
 
 #include "bluenoise/errors.h"
+#include "detail/mesh_tables.h"
 
 namespace bluenoise {
 
 namespace {
 
+using detail::EdgeTable;
+using detail::UnionFind;
+
 constexpr std::uint32_t kNoCorner = 0xffffffffu;
-
-class UnionFind {
- public:
-  explicit UnionFind(std::size_t n) : parent_(n, 0) {
-    std::iota(parent_.begin(), parent_.end(), std::size_t{0});
-  }
-  std::size_t find(std::size_t x) {
-    while (parent_[x] != x) {
-      parent_[x] = parent_[parent_[x]];
-      x = parent_[x];
-    }
-    return x;
-  }
-  void unite(std::size_t a, std::size_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
-  }
-
- private:
-  std::vector<std::size_t> parent_;
-};
 
 /// Corner c = 3 * face + local stands for the edge from corner `local` to corner `local + 1`.
 Index tail(const std::vector<Triangle>& tris, std::uint32_t c) { return tris[c / 3][c % 3]; }
 
-/// Corners grouped by undirected edge; within a group, in increasing corner (= face) order.
-struct EdgeGroups {
-  std::vector<std::uint32_t> corners;
-  std::vector<std::size_t> begin;  // group g: corners[begin[g], begin[g + 1])
-  [[nodiscard]] std::size_t size() const { return begin.size() - 1; }
-};
-
-EdgeGroups group_edges(const std::vector<Triangle>& tris, std::size_t vertex_count) {
-  // Counting sort by the smaller vertex, then a small sort per bucket by (larger vertex, corner)
-  // packed in one integer.
-  std::vector<std::size_t> start(vertex_count + 1, 0);
-  for (const auto& t : tris)
-    for (int i = 0; i < 3; ++i) ++start[std::min(t[i], t[(i + 1) % 3]) + 1];
-  std::partial_sum(start.begin(), start.end(), start.begin());
-  std::vector<std::uint64_t> bucket(3 * tris.size());
-  std::vector<std::size_t> fill(start.begin(), start.end() - 1);
-  for (std::size_t f = 0; f < tris.size(); ++f)
-    for (int i = 0; i < 3; ++i) {
-      const Index a = tris[f][i];
-      const Index b = tris[f][(i + 1) % 3];
-      bucket[fill[std::min(a, b)]++] = (std::uint64_t{std::max(a, b)} << 32) | (3 * f + i);
-    }
-  EdgeGroups groups;
-  groups.corners.reserve(bucket.size());
-  for (std::size_t v = 0; v < vertex_count; ++v) {
-    const auto first = bucket.begin() + static_cast<std::ptrdiff_t>(start[v]);
-    const auto last = bucket.begin() + static_cast<std::ptrdiff_t>(start[v + 1]);
-    std::sort(first, last);
-    for (auto it = first; it != last; ++it) {
-      if (it == first || (*it >> 32) != (*(it - 1) >> 32))
-        groups.begin.push_back(groups.corners.size());
-      groups.corners.push_back(static_cast<std::uint32_t>(*it & 0xffffffffu));
-    }
-  }
-  groups.begin.push_back(groups.corners.size());
-  return groups;
-}
-
+// The welding grid: cells of the weld tolerance filled while the vertices are visited (a vertex
+// is compared with the kept ones in the 27 cells around it). Not analysis.cpp's PointGrid,
+// which is built once over a fixed point set and answers nearest-point queries ring by ring
+// within clamped bounds; nor the STL reader's welder, which merges only identical positions.
 struct CellKey {
   std::int64_t x, y, z;
   bool operator==(const CellKey&) const = default;
@@ -280,11 +228,11 @@ class Repairer {
   /// edges still have room. Faces whose edges all have at most two faces are always kept.
   /// Fills twin_ for the kept faces.
   void drop_nonmanifold_edge_faces() {
-    const EdgeGroups groups = group_edges(tris_, in_.positions.size());
+    const EdgeTable groups = detail::build_edge_table(tris_, in_.positions.size());
     const std::size_t nf = tris_.size();
     std::vector<std::uint32_t> edge_of(3 * nf);
     for (std::size_t g = 0; g < groups.size(); ++g)
-      for (std::size_t k = groups.begin[g]; k < groups.begin[g + 1]; ++k)
+      for (std::size_t k = groups.group_begin[g]; k < groups.group_begin[g + 1]; ++k)
         edge_of[groups.corners[k]] = static_cast<std::uint32_t>(g);
     std::vector<std::uint8_t> count(groups.size(), 0);
     std::vector<std::uint32_t> first(groups.size(), kNoCorner);
@@ -314,7 +262,7 @@ class Repairer {
     for (std::size_t g = 0; g < groups.size(); ++g) {
       std::array<std::uint32_t, 2> pair{kNoCorner, kNoCorner};
       int n = 0;
-      for (std::size_t k = groups.begin[g]; k < groups.begin[g + 1]; ++k) {
+      for (std::size_t k = groups.group_begin[g]; k < groups.group_begin[g + 1]; ++k) {
         const std::uint32_t c = groups.corners[k];
         if (keep[c / 3]) pair[n++] = 3 * new_face[c / 3] + c % 3;
       }

@@ -17,7 +17,8 @@ namespace bluenoise::detail {
 
 namespace {
 
-/// Merges vertices at exactly the same position (STL has no shared vertices).
+/// Merges vertices at exactly the same position (STL has no shared vertices): a hash of the
+/// coordinates' bits, not a spatial grid (no tolerance; the repair's weld handles near ones).
 class PositionWelder {
  public:
   PositionWelder(MeshBuilder& builder, std::size_t expected) : b_(builder) {
