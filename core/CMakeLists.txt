@@ -16,6 +16,7 @@ add_library(bluenoise_core
   src/io/write_ply.cpp
   src/mesh_repair.cpp
   src/shapes.cpp
+  src/shapes_prism.cpp
   src/subdivision.cpp
   src/mesh_topology.cpp
   src/classification.cpp
@@ -23,7 +24,6 @@ add_library(bluenoise_core
   src/radius.cpp
   src/sampling.cpp
   src/pipeline.cpp
-  src/analysis.cpp
   src/triangle_tree.cpp
   src/remesh/add_vertices.cpp
   src/remesh/dual.cpp
@@ -34,8 +34,6 @@ add_library(bluenoise_core
   src/remesh/repair.cpp
   src/remesh/triangulate.cpp
   src/remesh/verify.cpp
-  src/spectrum.cpp
-  src/svg_plot.cpp
 )
 add_library(bluenoise::core ALIAS bluenoise_core)
 target_include_directories(bluenoise_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -46,6 +44,20 @@ set_target_properties(bluenoise_core PROPERTIES EXPORT_NAME core)
 
 # libigl-style entry point: Eigen V/F matrices in, sample matrices out (bluenoise/eigen_api.h).
 target_sources(bluenoise_core PRIVATE src/eigen_api.cpp)
+
+# Measurements of sample sets and remeshes (bluenoise/analysis.h, spectrum.h, svg_plot.h) in
+# their own target: the sampler does not need them. analysis.cpp reads point sets with core's
+# private PLY parser (src/io/ply_format.h).
+add_library(bluenoise_analysis analysis/src/analysis.cpp analysis/src/spectrum.cpp
+                               analysis/src/svg_plot.cpp)
+add_library(bluenoise::analysis ALIAS bluenoise_analysis)
+target_include_directories(bluenoise_analysis
+                           PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/analysis/include>
+                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(bluenoise_analysis PUBLIC bluenoise_core
+                      PRIVATE TBB::tbb $<BUILD_INTERFACE:bluenoise_flags>)
+set_target_properties(bluenoise_analysis PROPERTIES EXPORT_NAME analysis)
 
 # OpenMesh adapter in its own target, so that only its users need OpenMesh (bluenoise/openmesh.h).
 add_library(bluenoise_openmesh src/openmesh_adapter.cpp)
@@ -58,10 +70,12 @@ target_compile_options(bluenoise_openmesh PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-
 set_target_properties(bluenoise_openmesh PROPERTIES EXPORT_NAME openmesh)
 
 # `cmake --install`: headers, the libraries and a relocatable package (docs/library.md):
-# find_package(bluenoise) gives bluenoise::core; bluenoise::openmesh when OpenMesh is found.
-install(TARGETS bluenoise_core EXPORT bluenoiseTargets)
+# find_package(bluenoise) gives bluenoise::core and bluenoise::analysis; bluenoise::openmesh
+# when OpenMesh is found.
+install(TARGETS bluenoise_core bluenoise_analysis EXPORT bluenoiseTargets)
 install(TARGETS bluenoise_openmesh EXPORT bluenoiseOpenMeshTargets)
-install(DIRECTORY include/bluenoise TYPE INCLUDE FILES_MATCHING PATTERN "*.h")
+install(DIRECTORY include/bluenoise analysis/include/bluenoise TYPE INCLUDE FILES_MATCHING
+        PATTERN "*.h")
 set(bluenoise_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/bluenoise)
 install(EXPORT bluenoiseTargets NAMESPACE bluenoise:: DESTINATION ${bluenoise_cmake_dir})
 install(EXPORT bluenoiseOpenMeshTargets NAMESPACE bluenoise:: DESTINATION ${bluenoise_cmake_dir})

@@ -23,7 +23,7 @@ add_library(bluenoise::service ALIAS bluenoise_service)
 target_include_directories(bluenoise_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # spdlog and CLI11 are PUBLIC: event_log.h and analyze_command.h include them.
 target_link_libraries(bluenoise_service
-  PUBLIC bluenoise::core nlohmann_json::nlohmann_json spdlog::spdlog CLI11::CLI11
+  PUBLIC bluenoise::core bluenoise::analysis nlohmann_json::nlohmann_json spdlog::spdlog CLI11::CLI11
   PRIVATE TBB::tbb fmt::fmt bluenoise_flags)
 target_compile_definitions(bluenoise_service PRIVATE BLUENOISE_VERSION="${PROJECT_VERSION}"
                            $<$<BOOL:${BLUENOISE_CRASH_POINTS}>:BLUENOISE_CRASH_POINTS>)

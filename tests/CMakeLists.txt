@@ -58,8 +58,8 @@ foreach(file IN LISTS bluenoise_test_sources)
 endforeach()
 foreach(name IN LISTS BLUENOISE_TESTS)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE bluenoise::core bluenoise::service bluenoise_test_support
-                        bluenoise_memory_fs GTest::gtest_main bluenoise_flags)
+  target_link_libraries(${name} PRIVATE bluenoise::core bluenoise::analysis bluenoise::service
+                        bluenoise_test_support bluenoise_memory_fs GTest::gtest_main bluenoise_flags)
   add_dependencies(${name} bluenoise)
   gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
 endforeach()

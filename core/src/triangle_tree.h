@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Internal: nearest points on triangle meshes, for the remesh measures (Hausdorff distance,
-// orientation) and the remesh relaxation (projection back onto M_sub), both in triangulation.cpp.
+// orientation; remesh/hausdorff.cpp) and the remesh relaxation (projection back onto M_sub;
+// remesh/relax.cpp).
 #pragma once
 
 #include <Eigen/Geometry>

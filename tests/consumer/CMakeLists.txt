@@ -6,10 +6,11 @@ project(bluenoise_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(bluenoise 0.1 REQUIRED COMPONENTS openmesh)
+find_package(bluenoise 0.1 REQUIRED COMPONENTS analysis openmesh)
 
 add_executable(sample_mesh sample_mesh.cpp)
-target_link_libraries(sample_mesh PRIVATE bluenoise::core)
+# bluenoise::analysis: the exported measurement target links and brings its headers.
+target_link_libraries(sample_mesh PRIVATE bluenoise::core bluenoise::analysis)
 
 add_executable(sample_openmesh sample_openmesh.cpp)
 target_link_libraries(sample_openmesh PRIVATE bluenoise::openmesh)

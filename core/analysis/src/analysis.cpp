@@ -29,6 +29,7 @@
 #include "bluenoise/mesh_topology.h"
 #include "bluenoise/subdivision.h"
 #include "io/ply_format.h"
+#include "spacing.h"
 
 namespace bluenoise {
 namespace {
@@ -565,8 +566,10 @@ std::vector<Vec3> read_points_ply(const std::filesystem::path& path) {
   return read_point_cloud_ply(path).positions;
 }
 
-QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>& points,
-                              const std::vector<double>* radii, const QualityOptions& options) {
+namespace {
+
+void check_quality_arguments(const TriangleMesh& mesh, const std::vector<Vec3>& points,
+                             const std::vector<double>* radii, const QualityOptions& options) {
   if (points.empty()) throw Error(ErrorCode::Usage, "quality analysis: the point set is empty");
   if (radii != nullptr && radii->size() != points.size())
     throw Error(ErrorCode::Usage, "quality analysis: " + std::to_string(radii->size()) +
@@ -578,19 +581,12 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
   if (!(options.geodesic_edge_fraction > 0.0 && options.geodesic_edge_fraction <= 1.0))
     throw Error(ErrorCode::Usage, "quality analysis: geodesic_edge_fraction must be in (0, 1]");
   if (mesh.triangles.empty()) throw Error(ErrorCode::Usage, "quality analysis: empty mesh");
+}
 
-  QualityReport r;
+/// Euclidean nearest neighbours: d_min_euclidean, rho_euclidean, mean_nn_euclidean.
+void measure_euclidean(const std::vector<Vec3>& points, const PointGrid& grid, QualityReport& r) {
   const std::size_t n = points.size();
-  r.count = n;
-  r.area = surface_area(mesh);
-  r.bbox_diagonal = bounding_box(mesh.positions).diagonal();
-  r.spacing = 2.0 * std::sqrt(r.area / (2.0 * std::sqrt(3.0) * static_cast<double>(n)));
   const double spacing = r.spacing;
-  const double eps = kOnFeatureFraction * r.bbox_diagonal;
-  const auto none = static_cast<Index>(n);
-
-  // Euclidean nearest neighbours.
-  const PointGrid grid(points, spacing);
   std::vector<double> nn_euclid(n, kInf);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i)
@@ -598,18 +594,23 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
   });
   r.d_min_euclidean = *std::min_element(nn_euclid.begin(), nn_euclid.end());
   r.rho_euclidean = r.d_min_euclidean / spacing;
-  {
-    double sum = 0.0;
-    std::size_t finite = 0;
-    for (double d : nn_euclid) {
-      if (!std::isfinite(d)) continue;
-      sum += d / spacing;
-      ++finite;
-    }
-    r.mean_nn_euclidean = finite > 0 ? sum / static_cast<double>(finite) : kInf;
+  double sum = 0.0;
+  std::size_t finite = 0;
+  for (double d : nn_euclid) {
+    if (!std::isfinite(d)) continue;
+    sum += d / spacing;
+    ++finite;
   }
+  r.mean_nn_euclidean = finite > 0 ? sum / static_cast<double>(finite) : kInf;
+}
 
-  // Sharp features: corners and gaps along the creases.
+/// Sharp features: corners and gaps along the creases (points within `eps` are on them).
+void measure_features(const TriangleMesh& mesh, const std::vector<Vec3>& points,
+                      const PointGrid& grid, const QualityOptions& options, double eps,
+                      QualityReport& r) {
+  const std::size_t n = points.size();
+  const double spacing = r.spacing;
+  const auto none = static_cast<Index>(n);
   const std::vector<FeatureEdge> features = feature_edges(mesh, options);
   std::vector<std::uint32_t> degree;
   const std::vector<Chain> chains = crease_chains(mesh.positions.size(), features, degree);
@@ -627,41 +628,46 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
     ++r.corners;
     if (grid.nearest(mesh.positions[v], none).second < eps) ++r.corners_hit;
   }
+}
 
-  // M_ref and the snapped points.
-  const ReferenceMesh reference = build_reference_mesh(
-      mesh, points, options.geodesic_edge_fraction * spacing, options.max_reference_vertices);
-  const TriangleMesh& m = reference.refined.mesh;
-  r.reference_vertices = m.positions.size();
-  r.reference_edge = reference.refined.longest_edge;
-  const VertexAdjacency adjacency(m);
-  const std::vector<Index>& snapped = reference.snapped;
-  const std::vector<double>& snap = reference.snap_distance;
-  double snap_sum = 0.0;
-  for (double d : snap) {
-    r.snap_max = std::max(r.snap_max, d / spacing);
-    snap_sum += d / spacing;
-  }
-  r.snap_mean = snap_sum / static_cast<double>(n);
+/// The points snapped to each M_ref vertex (CSR: at[first[v], first[v + 1])), and the mask of
+/// the vertices holding a point.
+struct PointsAtVertices {
+  std::vector<std::uint32_t> first;
+  std::vector<Index> at;
+  std::vector<std::uint8_t> mask;
+};
 
-  // Points per M_ref vertex (CSR), and the mask of vertices holding a point.
-  const std::size_t nv = m.positions.size();
-  std::vector<std::uint32_t> first(nv + 1, 0);
-  for (Index v : snapped) ++first[v + 1];
-  for (std::size_t v = 0; v < nv; ++v) first[v + 1] += first[v];
-  std::vector<Index> at(n);
-  {
-    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) at[fill[snapped[i]]++] = static_cast<Index>(i);
-  }
-  std::vector<std::uint8_t> mask(nv, 0);
-  for (Index v : snapped) mask[v] = 1;
+PointsAtVertices points_at_vertices(const std::vector<Index>& snapped, std::size_t nv) {
+  const std::size_t n = snapped.size();
+  PointsAtVertices out;
+  out.first.assign(nv + 1, 0);
+  for (Index v : snapped) ++out.first[v + 1];
+  for (std::size_t v = 0; v < nv; ++v) out.first[v + 1] += out.first[v];
+  out.at.resize(n);
+  std::vector<std::uint32_t> fill(out.first.begin(), out.first.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) out.at[fill[snapped[i]]++] = static_cast<Index>(i);
+  out.mask.assign(nv, 0);
+  for (Index v : snapped) out.mask[v] = 1;
+  return out;
+}
 
+/// Per point, along M_ref: the nearest other point and, with `radii`, the pairs closer than
+/// their radius allows.
+std::vector<PerPoint> geodesic_neighbours(const TriangleMesh& m, const VertexAdjacency& adjacency,
+                                          const std::vector<Vec3>& points,
+                                          const std::vector<double>* radii,
+                                          const std::vector<Index>& snapped,
+                                          const PointsAtVertices& held, double spacing,
+                                          const QualityOptions& options) {
+  const std::size_t n = points.size();
+  const auto& first = held.first;
+  const auto& at = held.at;
+  const auto& mask = held.mask;
   // A geodesic is never shorter than the chord: that bounds the snapping error from below.
   auto distance = [&](Index s, Index t, double d_ref) {
     return std::max(d_ref, (points[s] - points[t]).norm());
   };
-
   std::vector<PerPoint> per(n);
   tbb::enumerable_thread_specific<SearchState> states(
       [&] { return SearchState(m, adjacency, options.geodesic, mask); });
@@ -707,7 +713,13 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
       }
     }
   });
+  return per;
+}
 
+/// The geodesic figures of the report from the per-point results.
+void summarise_geodesic(const std::vector<PerPoint>& per, bool with_radii, QualityReport& r) {
+  const std::size_t n = per.size();
+  const double spacing = r.spacing;
   r.d_min_geodesic = kInf;
   double nn_sum = 0.0;
   std::size_t finite = 0;
@@ -727,12 +739,50 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
   r.nn_geodesic.resize(n);
   for (std::size_t i = 0; i < n; ++i) r.nn_geodesic[i] = per[i].nn / spacing;
   r.mean_nn_geodesic = finite > 0 ? nn_sum / static_cast<double>(finite) : kInf;
-  if (radii != nullptr) r.radius_ratio_min = pair_ratio;
+  if (with_radii) r.radius_ratio_min = pair_ratio;
+}
+
+}  // namespace
+
+QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>& points,
+                              const std::vector<double>* radii, const QualityOptions& options) {
+  check_quality_arguments(mesh, points, radii, options);
+  QualityReport r;
+  const std::size_t n = points.size();
+  r.count = n;
+  r.area = surface_area(mesh);
+  r.bbox_diagonal = bounding_box(mesh.positions).diagonal();
+  r.spacing = detail::hexagonal_spacing(r.area, n);
+  const double spacing = r.spacing;
+  const double eps = kOnFeatureFraction * r.bbox_diagonal;
+
+  const PointGrid grid(points, spacing);
+  measure_euclidean(points, grid, r);
+  measure_features(mesh, points, grid, options, eps, r);
+
+  // M_ref and the snapped points.
+  const ReferenceMesh reference = build_reference_mesh(
+      mesh, points, options.geodesic_edge_fraction * spacing, options.max_reference_vertices);
+  const TriangleMesh& m = reference.refined.mesh;
+  r.reference_vertices = m.positions.size();
+  r.reference_edge = reference.refined.longest_edge;
+  const VertexAdjacency adjacency(m);
+  double snap_sum = 0.0;
+  for (double d : reference.snap_distance) {
+    r.snap_max = std::max(r.snap_max, d / spacing);
+    snap_sum += d / spacing;
+  }
+  r.snap_mean = snap_sum / static_cast<double>(n);
+
+  const PointsAtVertices held = points_at_vertices(reference.snapped, m.positions.size());
+  const std::vector<PerPoint> per =
+      geodesic_neighbours(m, adjacency, points, radii, reference.snapped, held, spacing, options);
+  summarise_geodesic(per, radii != nullptr, r);
 
   // Coverage: the largest distance from an M_ref vertex to the nearest vertex holding a point.
   std::vector<Index> sources;
-  for (std::size_t v = 0; v < nv; ++v)
-    if (mask[v]) sources.push_back(static_cast<Index>(v));
+  for (std::size_t v = 0; v < m.positions.size(); ++v)
+    if (held.mask[v]) sources.push_back(static_cast<Index>(v));
   r.coverage =
       coverage_distance(m, adjacency, options.geodesic, sources, kCoverageCap * spacing) / spacing;
   return r;

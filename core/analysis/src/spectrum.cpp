@@ -15,6 +15,7 @@
 #include "bluenoise/analysis.h"
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_topology.h"
+#include "spacing.h"
 
 namespace bluenoise {
 namespace {
@@ -221,7 +222,7 @@ SurfaceSpectrum surface_spectrum(const TriangleMesh& mesh, const std::vector<Vec
   out.points = n;
   out.bin_width = options.bin_width;
   const double area = surface_area(mesh);
-  const double a = 2.0 * std::sqrt(area / (2.0 * std::sqrt(3.0) * static_cast<double>(n)));
+  const double a = detail::hexagonal_spacing(area, n);
   out.spacing = a;
   const double window = options.window_extent * options.window_sigma;  // spacings
 
