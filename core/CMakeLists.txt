@@ -46,10 +46,10 @@ set_target_properties(bluenoise_core PROPERTIES EXPORT_NAME core)
 target_sources(bluenoise_core PRIVATE src/eigen_api.cpp)
 
 # Measurements of sample sets and remeshes (bluenoise/analysis.h, spectrum.h, svg_plot.h) in
-# their own target: the sampler does not need them. analysis.cpp reads point sets with core's
+# their own target: the sampler does not need them. point_cloud.cpp reads point sets with core's
 # private PLY parser (src/io/ply_format.h).
-add_library(bluenoise_analysis analysis/src/analysis.cpp analysis/src/spectrum.cpp
-                               analysis/src/svg_plot.cpp)
+add_library(bluenoise_analysis analysis/src/analysis.cpp analysis/src/point_cloud.cpp
+                               analysis/src/spectrum.cpp analysis/src/svg_plot.cpp)
 add_library(bluenoise::analysis ALIAS bluenoise_analysis)
 target_include_directories(bluenoise_analysis
                            PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/analysis/include>
