@@ -28,7 +28,7 @@
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_topology.h"
 #include "bluenoise/subdivision.h"
-#include "ply_format.h"
+#include "spacing.h"
 
 namespace bluenoise {
 namespace {
@@ -44,166 +44,12 @@ constexpr double kCoverageCap = 1.5;
 /// First nearest-neighbour search radius, in spacings; multiplied by 4 while nothing is found.
 constexpr double kFirstSearch = 3.0;
 
-// ---- PLY points ------------------------------------------------------------------------------
-
-using detail::PlyElement;
-using detail::PlyFormat;
-using detail::PlyProperty;
-using detail::PlyScalar;
-
-/// Reads scalars one at a time from the body of a PLY file, in either encoding.
-class PlyBody {
- public:
-  PlyBody(std::string_view data, PlyFormat format, const std::string& name)
-      : format_(format),
-        ascii_(data, 1),
-        binary_(data, format == PlyFormat::BinaryBig),
-        name_(name) {}
-
-  double read(PlyScalar t) {
-    double v = 0.0;
-    if (format_ == PlyFormat::Ascii) {
-      std::string_view bad;
-      if (!ascii_.read(v, bad)) fail("the data ends early");
-      if (!bad.empty()) fail("expected a number, found " + detail::show(bad));
-    } else if (!binary_.read(t, v)) {
-      fail("the data ends early");
-    }
-    return v;
-  }
-
-  [[noreturn]] void fail(const std::string& why) const {
-    throw Error(ErrorCode::InvalidInput, name_ + ": invalid PLY point set: " + why);
-  }
-
- private:
-  PlyFormat format_;
-  detail::PlyAsciiReader ascii_;
-  detail::PlyBinaryReader binary_;
-  const std::string& name_;
-};
-
-std::string read_file_bytes(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(ErrorCode::InputMissing, path.string() + ": cannot open the point set");
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  if (in.bad()) throw Error(ErrorCode::Io, path.string() + ": read error");
-  return std::move(bytes).str();
-}
-
-PointCloud parse_point_cloud(const std::string& bytes, const std::string& name) {
-  const std::string_view text(bytes);
-  detail::PlyHeaderError error;
-  auto invalid = [&](const std::string& why) -> Error {
-    const std::string where = error.line > 0 ? "line " + std::to_string(error.line) + ": " : "";
-    return Error(ErrorCode::InvalidInput, name + ": invalid PLY point set: " + where + why);
-  };
-  detail::PlyHeaderRules rules;
-  rules.lf_lines = true;
-  rules.exact_magic = true;
-  rules.count_prefix = true;
-  rules.list_needs_name = false;
-  detail::PlyHeader header;
-  if (!detail::parse_ply_header(text, rules, header, error)) {
-    using detail::PlyHeaderIssue;
-    switch (error.issue) {
-      case PlyHeaderIssue::NoMagic:
-        throw invalid("no 'ply' magic on the first line");
-      case PlyHeaderIssue::NoEndHeader:
-        throw invalid("no end_header");
-      case PlyHeaderIssue::NoFormat:
-        throw invalid("no format line");
-      case PlyHeaderIssue::UnknownFormat:
-        throw invalid("unknown format " + detail::show(error.token));
-      case PlyHeaderIssue::BadElement:
-      case PlyHeaderIssue::NegativeCount:
-        throw invalid("a bad element line");
-      case PlyHeaderIssue::PropertyBeforeElement:
-        throw invalid("property before any element");
-      case PlyHeaderIssue::BadListType:
-      case PlyHeaderIssue::ListCountNotInteger:
-        throw invalid("a bad list property");
-      case PlyHeaderIssue::UnknownPropertyType:
-      case PlyHeaderIssue::PropertyWithoutName:
-        throw invalid("a bad property line");
-      case PlyHeaderIssue::UnknownKeyword:
-        throw invalid("an unknown header line");
-    }
-    throw invalid("bad header");
-  }
-  const std::size_t pos = header.body_offset;
-  const PlyFormat format = header.format;
-  const std::vector<PlyElement>& elements = header.elements;
-
-  PlyBody body(text.substr(pos), format, name);
-  const std::size_t body_bytes = text.size() - pos;
-  for (const PlyElement& e : elements) {
-    std::size_t min_bytes = 0;  // per element: guards the reserve below against absurd counts
-    for (const PlyProperty& p : e.properties)
-      min_bytes += format == PlyFormat::Ascii
-                       ? 2
-                       : detail::ply_scalar_bytes(p.is_list ? p.count_type : p.type);
-    if (min_bytes > 0 && e.count > body_bytes / min_bytes)
-      body.fail("element " + detail::show(e.name) + " has more entries than the file can hold");
-    if (e.name != "vertex") {
-      for (std::size_t i = 0; i < e.count; ++i)
-        for (const PlyProperty& p : e.properties) {
-          const double n = p.is_list ? body.read(p.count_type) : 1.0;
-          if (!(n >= 0.0)) body.fail("negative list length");
-          for (std::size_t k = 0; k < static_cast<std::size_t>(n); ++k) body.read(p.type);
-        }
-      continue;
-    }
-    int ix = -1, iy = -1, iz = -1, iclass = -1, iradius = -1;
-    for (std::size_t k = 0; k < e.properties.size(); ++k) {
-      const auto& p = e.properties[k];
-      if (p.is_list) continue;
-      const int kk = static_cast<int>(k);
-      if (p.name == "x") ix = kk;
-      if (p.name == "y") iy = kk;
-      if (p.name == "z") iz = kk;
-      if (p.name == "class") iclass = kk;
-      if (p.name == "radius") iradius = kk;
-    }
-    if (ix < 0 || iy < 0 || iz < 0) body.fail("the vertex element has no x, y, z");
-    PointCloud cloud;
-    cloud.positions.reserve(e.count);
-    if (iclass >= 0) cloud.classes.emplace().reserve(e.count);
-    if (iradius >= 0) cloud.radii.emplace().reserve(e.count);
-    std::vector<double> values(e.properties.size(), 0.0);
-    for (std::size_t i = 0; i < e.count; ++i) {
-      for (std::size_t k = 0; k < e.properties.size(); ++k) {
-        const PlyProperty& p = e.properties[k];
-        if (!p.is_list) {
-          values[k] = body.read(p.type);
-          continue;
-        }
-        const double n = body.read(p.count_type);
-        if (!(n >= 0.0)) body.fail("negative list length");
-        for (std::size_t j = 0; j < static_cast<std::size_t>(n); ++j) body.read(p.type);
-      }
-      const Vec3 x(values[ix], values[iy], values[iz]);
-      if (!x.allFinite()) body.fail("vertex " + std::to_string(i) + " is not finite");
-      cloud.positions.push_back(x);
-      if (iclass >= 0) {
-        const double c = values[iclass];
-        if (c != 0.0 && c != 1.0 && c != 2.0)
-          body.fail("vertex " + std::to_string(i) + " has class " + std::to_string(c) +
-                    " (0 corner, 1 sharp, 2 smooth)");
-        cloud.classes->push_back(static_cast<VertexClass>(static_cast<int>(c)));
-      }
-      if (iradius >= 0) cloud.radii->push_back(values[iradius]);
-    }
-    return cloud;
-  }
-  throw invalid("no vertex element");
-}
-
 // ---- Uniform hash grid -----------------------------------------------------------------------
 
 /// Points bucketed in cubic cells of one size; cells are found through a hash map of packed
-/// integer coordinates, so memory is proportional to the number of non-empty cells.
+/// integer coordinates, so memory is proportional to the number of non-empty cells. Built once
+/// over a fixed point set for nearest-point and box queries; the repair's welding grid
+/// (mesh_repair.cpp) is filled while it is searched and only looks one cell around.
 class PointGrid {
  public:
   PointGrid(const std::vector<Vec3>& points, double cell) : points_(points) {
@@ -555,16 +401,10 @@ ReferenceMesh build_reference_mesh(const TriangleMesh& mesh, const std::vector<V
   return ref;
 }
 
-PointCloud read_point_cloud_ply(const std::filesystem::path& path) {
-  return parse_point_cloud(read_file_bytes(path), path.string());
-}
+namespace {
 
-std::vector<Vec3> read_points_ply(const std::filesystem::path& path) {
-  return read_point_cloud_ply(path).positions;
-}
-
-QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>& points,
-                              const std::vector<double>* radii, const QualityOptions& options) {
+void check_quality_arguments(const TriangleMesh& mesh, const std::vector<Vec3>& points,
+                             const std::vector<double>* radii, const QualityOptions& options) {
   if (points.empty()) throw Error(ErrorCode::Usage, "quality analysis: the point set is empty");
   if (radii != nullptr && radii->size() != points.size())
     throw Error(ErrorCode::Usage, "quality analysis: " + std::to_string(radii->size()) +
@@ -576,19 +416,12 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
   if (!(options.geodesic_edge_fraction > 0.0 && options.geodesic_edge_fraction <= 1.0))
     throw Error(ErrorCode::Usage, "quality analysis: geodesic_edge_fraction must be in (0, 1]");
   if (mesh.triangles.empty()) throw Error(ErrorCode::Usage, "quality analysis: empty mesh");
+}
 
-  QualityReport r;
+/// Euclidean nearest neighbours: d_min_euclidean, rho_euclidean, mean_nn_euclidean.
+void measure_euclidean(const std::vector<Vec3>& points, const PointGrid& grid, QualityReport& r) {
   const std::size_t n = points.size();
-  r.count = n;
-  r.area = surface_area(mesh);
-  r.bbox_diagonal = bounding_box(mesh.positions).diagonal();
-  r.spacing = 2.0 * std::sqrt(r.area / (2.0 * std::sqrt(3.0) * static_cast<double>(n)));
   const double spacing = r.spacing;
-  const double eps = kOnFeatureFraction * r.bbox_diagonal;
-  const auto none = static_cast<Index>(n);
-
-  // Euclidean nearest neighbours.
-  const PointGrid grid(points, spacing);
   std::vector<double> nn_euclid(n, kInf);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i)
@@ -596,18 +429,23 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
   });
   r.d_min_euclidean = *std::min_element(nn_euclid.begin(), nn_euclid.end());
   r.rho_euclidean = r.d_min_euclidean / spacing;
-  {
-    double sum = 0.0;
-    std::size_t finite = 0;
-    for (double d : nn_euclid) {
-      if (!std::isfinite(d)) continue;
-      sum += d / spacing;
-      ++finite;
-    }
-    r.mean_nn_euclidean = finite > 0 ? sum / static_cast<double>(finite) : kInf;
+  double sum = 0.0;
+  std::size_t finite = 0;
+  for (double d : nn_euclid) {
+    if (!std::isfinite(d)) continue;
+    sum += d / spacing;
+    ++finite;
   }
+  r.mean_nn_euclidean = finite > 0 ? sum / static_cast<double>(finite) : kInf;
+}
 
-  // Sharp features: corners and gaps along the creases.
+/// Sharp features: corners and gaps along the creases (points within `eps` are on them).
+void measure_features(const TriangleMesh& mesh, const std::vector<Vec3>& points,
+                      const PointGrid& grid, const QualityOptions& options, double eps,
+                      QualityReport& r) {
+  const std::size_t n = points.size();
+  const double spacing = r.spacing;
+  const auto none = static_cast<Index>(n);
   const std::vector<FeatureEdge> features = feature_edges(mesh, options);
   std::vector<std::uint32_t> degree;
   const std::vector<Chain> chains = crease_chains(mesh.positions.size(), features, degree);
@@ -625,41 +463,46 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
     ++r.corners;
     if (grid.nearest(mesh.positions[v], none).second < eps) ++r.corners_hit;
   }
+}
 
-  // M_ref and the snapped points.
-  const ReferenceMesh reference = build_reference_mesh(
-      mesh, points, options.geodesic_edge_fraction * spacing, options.max_reference_vertices);
-  const TriangleMesh& m = reference.refined.mesh;
-  r.reference_vertices = m.positions.size();
-  r.reference_edge = reference.refined.longest_edge;
-  const VertexAdjacency adjacency(m);
-  const std::vector<Index>& snapped = reference.snapped;
-  const std::vector<double>& snap = reference.snap_distance;
-  double snap_sum = 0.0;
-  for (double d : snap) {
-    r.snap_max = std::max(r.snap_max, d / spacing);
-    snap_sum += d / spacing;
-  }
-  r.snap_mean = snap_sum / static_cast<double>(n);
+/// The points snapped to each M_ref vertex (CSR: at[first[v], first[v + 1])), and the mask of
+/// the vertices holding a point.
+struct PointsAtVertices {
+  std::vector<std::uint32_t> first;
+  std::vector<Index> at;
+  std::vector<std::uint8_t> mask;
+};
 
-  // Points per M_ref vertex (CSR), and the mask of vertices holding a point.
-  const std::size_t nv = m.positions.size();
-  std::vector<std::uint32_t> first(nv + 1, 0);
-  for (Index v : snapped) ++first[v + 1];
-  for (std::size_t v = 0; v < nv; ++v) first[v + 1] += first[v];
-  std::vector<Index> at(n);
-  {
-    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) at[fill[snapped[i]]++] = static_cast<Index>(i);
-  }
-  std::vector<std::uint8_t> mask(nv, 0);
-  for (Index v : snapped) mask[v] = 1;
+PointsAtVertices points_at_vertices(const std::vector<Index>& snapped, std::size_t nv) {
+  const std::size_t n = snapped.size();
+  PointsAtVertices out;
+  out.first.assign(nv + 1, 0);
+  for (Index v : snapped) ++out.first[v + 1];
+  for (std::size_t v = 0; v < nv; ++v) out.first[v + 1] += out.first[v];
+  out.at.resize(n);
+  std::vector<std::uint32_t> fill(out.first.begin(), out.first.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) out.at[fill[snapped[i]]++] = static_cast<Index>(i);
+  out.mask.assign(nv, 0);
+  for (Index v : snapped) out.mask[v] = 1;
+  return out;
+}
 
+/// Per point, along M_ref: the nearest other point and, with `radii`, the pairs closer than
+/// their radius allows.
+std::vector<PerPoint> geodesic_neighbours(const TriangleMesh& m, const VertexAdjacency& adjacency,
+                                          const std::vector<Vec3>& points,
+                                          const std::vector<double>* radii,
+                                          const std::vector<Index>& snapped,
+                                          const PointsAtVertices& held, double spacing,
+                                          const QualityOptions& options) {
+  const std::size_t n = points.size();
+  const auto& first = held.first;
+  const auto& at = held.at;
+  const auto& mask = held.mask;
   // A geodesic is never shorter than the chord: that bounds the snapping error from below.
   auto distance = [&](Index s, Index t, double d_ref) {
     return std::max(d_ref, (points[s] - points[t]).norm());
   };
-
   std::vector<PerPoint> per(n);
   tbb::enumerable_thread_specific<SearchState> states(
       [&] { return SearchState(m, adjacency, options.geodesic, mask); });
@@ -705,7 +548,13 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
       }
     }
   });
+  return per;
+}
 
+/// The geodesic figures of the report from the per-point results.
+void summarise_geodesic(const std::vector<PerPoint>& per, bool with_radii, QualityReport& r) {
+  const std::size_t n = per.size();
+  const double spacing = r.spacing;
   r.d_min_geodesic = kInf;
   double nn_sum = 0.0;
   std::size_t finite = 0;
@@ -725,12 +574,50 @@ QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>&
   r.nn_geodesic.resize(n);
   for (std::size_t i = 0; i < n; ++i) r.nn_geodesic[i] = per[i].nn / spacing;
   r.mean_nn_geodesic = finite > 0 ? nn_sum / static_cast<double>(finite) : kInf;
-  if (radii != nullptr) r.radius_ratio_min = pair_ratio;
+  if (with_radii) r.radius_ratio_min = pair_ratio;
+}
+
+}  // namespace
+
+QualityReport analyze_samples(const TriangleMesh& mesh, const std::vector<Vec3>& points,
+                              const std::vector<double>* radii, const QualityOptions& options) {
+  check_quality_arguments(mesh, points, radii, options);
+  QualityReport r;
+  const std::size_t n = points.size();
+  r.count = n;
+  r.area = surface_area(mesh);
+  r.bbox_diagonal = bounding_box(mesh.positions).diagonal();
+  r.spacing = detail::hexagonal_spacing(r.area, n);
+  const double spacing = r.spacing;
+  const double eps = kOnFeatureFraction * r.bbox_diagonal;
+
+  const PointGrid grid(points, spacing);
+  measure_euclidean(points, grid, r);
+  measure_features(mesh, points, grid, options, eps, r);
+
+  // M_ref and the snapped points.
+  const ReferenceMesh reference = build_reference_mesh(
+      mesh, points, options.geodesic_edge_fraction * spacing, options.max_reference_vertices);
+  const TriangleMesh& m = reference.refined.mesh;
+  r.reference_vertices = m.positions.size();
+  r.reference_edge = reference.refined.longest_edge;
+  const VertexAdjacency adjacency(m);
+  double snap_sum = 0.0;
+  for (double d : reference.snap_distance) {
+    r.snap_max = std::max(r.snap_max, d / spacing);
+    snap_sum += d / spacing;
+  }
+  r.snap_mean = snap_sum / static_cast<double>(n);
+
+  const PointsAtVertices held = points_at_vertices(reference.snapped, m.positions.size());
+  const std::vector<PerPoint> per =
+      geodesic_neighbours(m, adjacency, points, radii, reference.snapped, held, spacing, options);
+  summarise_geodesic(per, radii != nullptr, r);
 
   // Coverage: the largest distance from an M_ref vertex to the nearest vertex holding a point.
   std::vector<Index> sources;
-  for (std::size_t v = 0; v < nv; ++v)
-    if (mask[v]) sources.push_back(static_cast<Index>(v));
+  for (std::size_t v = 0; v < m.positions.size(); ++v)
+    if (held.mask[v]) sources.push_back(static_cast<Index>(v));
   r.coverage =
       coverage_distance(m, adjacency, options.geodesic, sources, kCoverageCap * spacing) / spacing;
   return r;
