@@ -781,8 +781,14 @@ TEST(PosixConfinement, SymlinkSwapRaceNeverEscapesEitherRoot) {
   config.min_free_bytes = 0;
   const WorkerInfo worker = this_worker("race");
   PosixFileSystem fs;
-  const JobContext context{
-      .fs = fs, .config = config, .worker = worker, .cancel = {}, .spool_root = {}, .on_stage = {}};
+  const SystemClock clock;
+  const JobContext context{.fs = fs,
+                           .config = config,
+                           .worker = worker,
+                           .clock = clock,
+                           .cancel = {},
+                           .spool_root = {},
+                           .on_stage = {}};
   constexpr int kJobs = 500;
   const auto run_side = [&](bool output_side, const std::filesystem::path& swapped,
                             const std::filesystem::path& link) {

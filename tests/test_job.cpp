@@ -993,6 +993,17 @@ TEST(JobHardening, OutputNameComponentOverNameMaxIsABadJob) {
       << "255 bytes is still a valid name";
 }
 
+TEST(EventLogText, LinesAreStampedByTheGivenClock) {
+  std::ostringstream lines;
+  const ManualClock clock(86400.25);
+  EventLog log(LogFormat::Text, "info",
+               std::make_shared<spdlog::logger>(
+                   "t", std::make_shared<spdlog::sinks::ostream_sink_mt>(lines)),
+               &clock);
+  log.info("started");
+  EXPECT_EQ(lines.str(), "1970-01-02T00:00:00.250Z info started\n");
+}
+
 TEST(EventLogText, ControlCharactersInFieldsAreEscaped) {
   std::ostringstream lines;
   EventLog log(LogFormat::Text, "info",

@@ -36,7 +36,7 @@ std::string job_json(const std::string& id, const std::string& mesh = "cube.off"
 /// A spool at "spool", meshes under "in", outputs under "out", all in memory.
 class SchedulerTest : public ::testing::Test {
  protected:
-  SchedulerTest() : fs(clock), log(LogFormat::Json, "info", make_logger()) {
+  SchedulerTest() : fs(clock), log(LogFormat::Json, "info", make_logger(), &clock) {
     config.input_root = "in";
     config.output_root = "out";
     config.backoff_initial_s = 10.0;

@@ -11,23 +11,10 @@
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh_topology.h"
 #include "bluenoise/radius.h"
+#include "bluenoise/stopwatch.h"
 
 namespace bluenoise {
 namespace {
-
-class Stopwatch {
- public:
-  /// Milliseconds since construction or the previous lap.
-  double lap() {
-    const auto now = std::chrono::steady_clock::now();
-    const double ms = std::chrono::duration<double, std::milli>(now - last_).count();
-    last_ = now;
-    return ms;
-  }
-
- private:
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-};
 
 /// Records a finished stage: reports it and gives a raised cancel flag its chance.
 void finish_stage(const PipelineOptions& options, std::string_view stage, double ms) {

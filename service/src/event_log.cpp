@@ -51,8 +51,9 @@ std::string text_value(const nlohmann::json& value) {
 EventLog::EventLog(LogFormat format, std::string_view level)
     : EventLog(format, level, stderr_logger()) {}
 
-EventLog::EventLog(LogFormat format, std::string_view level, std::shared_ptr<spdlog::logger> logger)
-    : format_(format), logger_(std::move(logger)) {
+EventLog::EventLog(LogFormat format, std::string_view level, std::shared_ptr<spdlog::logger> logger,
+                   const Clock* clock)
+    : format_(format), logger_(std::move(logger)), clock_(clock) {
   logger_->set_pattern("%v");  // the line is formatted here, timestamp included
   logger_->set_level(spdlog::level::from_str(std::string(level)));
   logger_->flush_on(spdlog::level::trace);
@@ -61,8 +62,7 @@ EventLog::EventLog(LogFormat format, std::string_view level, std::shared_ptr<spd
 void EventLog::event(spdlog::level::level_enum level, std::string_view name,
                      const nlohmann::json& fields) {
   if (!logger_->should_log(level)) return;
-  const double now =
-      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const double now = clock_ != nullptr ? clock_->now() : SystemClock().now();
   const auto level_name = spdlog::level::to_string_view(level);
   std::string line;
   if (format_ == LogFormat::Json) {

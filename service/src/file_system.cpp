@@ -27,6 +27,7 @@
 
 #include "bluenoise/errors.h"
 #include "bluenoise/service/crash_point.h"
+#include "bluenoise/unique_fd.h"
 
 #ifndef RENAME_NOREPLACE
 #define RENAME_NOREPLACE (1 << 0)
@@ -69,38 +70,6 @@ std::string_view base_name(std::string_view path) {
   return slash == std::string_view::npos ? path : path.substr(slash + 1);
 }
 
-/// Closes a descriptor once; close errors are only reported by close_checked().
-class Fd {
- public:
-  explicit Fd(int fd = -1) : fd_(fd) {}
-  Fd(const Fd&) = delete;
-  Fd& operator=(const Fd&) = delete;
-  Fd(Fd&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
-  Fd& operator=(Fd&& other) noexcept {
-    reset(other.release());
-    return *this;
-  }
-  ~Fd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  [[nodiscard]] int get() const { return fd_; }
-  [[nodiscard]] int release() { return std::exchange(fd_, -1); }
-  void reset(int fd) {
-    if (fd_ >= 0) ::close(fd_);
-    fd_ = fd;
-  }
-  /// Closes now and returns 0 or the errno of close(2). Never retried: on Linux the descriptor
-  /// is gone even when close fails.
-  int close_checked() {
-    const int fd = release();
-    if (fd < 0) return 0;
-    return ::close(fd) == 0 ? 0 : errno;
-  }
-
- private:
-  int fd_;
-};
-
 int open_retry(const char* path, int flags, mode_t mode = 0) {
   int fd = -1;
   do {
@@ -111,7 +80,7 @@ int open_retry(const char* path, int flags, mode_t mode = 0) {
 
 /// fsync of a directory so that entries created, renamed or removed in it are durable.
 void fsync_dir(const std::string& dir) {
-  Fd fd(open_retry(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  unique_fd fd(open_retry(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
   if (fd.get() < 0) fail(errno, "open directory", dir);
   if (::fsync(fd.get()) != 0) fail(errno, "fsync directory", dir);
   if (const int err = fd.close_checked(); err != 0) fail(err, "close directory", dir);
@@ -240,7 +209,7 @@ class PosixFileLock final : public FileLock {
 bool write_atomic_at(int dir_fd, const std::string& dir, const std::string& base,
                      const std::string& path, std::string_view bytes, bool no_replace) {
   // 1. Create a fresh temp file next to the destination.
-  Fd fd;
+  unique_fd fd;
   std::string temp;
   for (int attempt = 0;; ++attempt) {
     temp = temp_file_prefix(base) + std::to_string(::getpid()) + "-" +
@@ -364,12 +333,12 @@ EntryKind kind_at(int dir_fd, const std::string& name, const std::string& shown)
 
 /// Opens `root` (following links) and then every component of `parts` but the last with
 /// openat(O_NOFOLLOW | O_DIRECTORY), creating missing folders when `create`. Returns the folder
-/// holding the last component, or an empty Fd when a folder is missing and `missing_ok`.
-Fd open_parent_beneath(const std::string& root, const std::string& relative,
-                       const std::vector<std::string>& parts, bool create, bool missing_ok) {
-  Fd dir(open_retry(root.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+/// holding the last component, or an empty unique_fd when a folder is missing and `missing_ok`.
+unique_fd open_parent_beneath(const std::string& root, const std::string& relative,
+                              const std::vector<std::string>& parts, bool create, bool missing_ok) {
+  unique_fd dir(open_retry(root.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
   if (dir.get() < 0) {
-    if (errno == ENOENT && missing_ok) return Fd();
+    if (errno == ENOENT && missing_ok) return unique_fd();
     if (errno == ENOENT) beneath_fail(BeneathProblem::Missing, root, relative, root);
     fail(errno, "open directory", root);
   }
@@ -396,7 +365,7 @@ Fd open_parent_beneath(const std::string& root, const std::string& relative,
       }
       if (err != ENOENT) fail(err, "open directory", shown);
       if (!create) {
-        if (missing_ok) return Fd();
+        if (missing_ok) return unique_fd();
         beneath_fail(BeneathProblem::Missing, root, relative, name);
       }
       if (attempt > 2) fail(err, "create directory", shown);
@@ -411,7 +380,7 @@ Fd open_parent_beneath(const std::string& root, const std::string& relative,
 }
 
 /// Reads the open regular file `fd` (named `path` in messages) like FileSystem::read().
-std::string read_open_file(Fd& fd, const std::string& path, std::size_t max_bytes) {
+std::string read_open_file(unique_fd& fd, const std::string& path, std::size_t max_bytes) {
   struct stat st {};
   if (::fstat(fd.get(), &st) != 0) fail(errno, "inspect", path);
   if (!S_ISREG(st.st_mode)) {
@@ -563,7 +532,7 @@ void PosixFileSystem::make_dirs(const std::string& dir) {
 
 std::string PosixFileSystem::read(const std::string& path, std::size_t max_bytes) {
   // O_NONBLOCK: opening a FIFO must not wait for a writer; it is rejected by fstat below.
-  Fd fd(open_retry(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK));
+  unique_fd fd(open_retry(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK));
   if (fd.get() < 0) {
     const int err = errno;
     if (err == ELOOP) {
@@ -586,7 +555,7 @@ bool PosixFileSystem::write_atomic(const std::string& path, std::string_view byt
     throw Error(ErrorCode::CannotCreateOutput,
                 "cannot write " + quoted(path) + ": not a file name");
   }
-  Fd dir_fd(open_retry(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  unique_fd dir_fd(open_retry(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
   if (dir_fd.get() < 0) {
     const int err = errno;
     if (err == ENOENT || err == ENOTDIR) {
@@ -676,7 +645,7 @@ std::unique_ptr<FileLock> PosixFileSystem::try_lock(const std::string& path) {
   // on a file that was unlinked after we opened it protects nothing: check that the path still
   // names the locked file, and start again if not.
   for (;;) {
-    Fd fd(open_retry(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644));
+    unique_fd fd(open_retry(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644));
     if (fd.get() < 0) fail(errno, "open lock file", path);
     int rc = 0;
     do {
@@ -708,9 +677,9 @@ std::uint64_t PosixFileSystem::free_bytes(const std::string& dir) {
 std::string PosixFileSystem::read_beneath(const std::string& root, const std::string& relative,
                                           std::size_t max_bytes, FileIdentity* identity) {
   const std::vector<std::string> parts = split_beneath(root, relative);
-  const Fd dir = open_parent_beneath(root, relative, parts, false, false);
+  const unique_fd dir = open_parent_beneath(root, relative, parts, false, false);
   const std::string path = join(root, relative);
-  Fd fd;
+  unique_fd fd;
   do {
     fd.reset(
         ::openat(dir.get(), parts.back().c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK));
@@ -733,7 +702,7 @@ void PosixFileSystem::write_beneath(const std::string& root, const std::string& 
                                     std::string_view bytes) {
   const std::vector<std::string> parts = split_beneath(root, relative);
   make_dirs(root);
-  const Fd dir = open_parent_beneath(root, relative, parts, true, false);
+  const unique_fd dir = open_parent_beneath(root, relative, parts, true, false);
   const std::string path = join(root, relative);
   switch (kind_at(dir.get(), parts.back(), path)) {
     case EntryKind::Missing:
@@ -749,7 +718,7 @@ void PosixFileSystem::write_beneath(const std::string& root, const std::string& 
 
 void PosixFileSystem::remove_beneath(const std::string& root, const std::string& relative) {
   const std::vector<std::string> parts = split_beneath(root, relative);
-  const Fd dir = open_parent_beneath(root, relative, parts, false, true);
+  const unique_fd dir = open_parent_beneath(root, relative, parts, false, true);
   if (dir.get() < 0) return;
   if (::unlinkat(dir.get(), parts.back().c_str(), 0) != 0 && errno != ENOENT)
     fail(errno, "remove", join(root, relative));
@@ -757,7 +726,7 @@ void PosixFileSystem::remove_beneath(const std::string& root, const std::string&
 
 void PosixFileSystem::remove_temps_beneath(const std::string& root, const std::string& relative) {
   const std::vector<std::string> parts = split_beneath(root, relative);
-  Fd dir = open_parent_beneath(root, relative, parts, false, true);
+  unique_fd dir = open_parent_beneath(root, relative, parts, false, true);
   if (dir.get() < 0) return;
   const std::string shown = parent_dir(join(root, relative));
   DIR* d = ::fdopendir(dir.get());
@@ -779,7 +748,7 @@ void PosixFileSystem::remove_temps_beneath(const std::string& root, const std::s
 std::optional<FileIdentity> PosixFileSystem::identity_beneath(const std::string& root,
                                                               const std::string& relative) {
   const std::vector<std::string> parts = split_beneath(root, relative);
-  const Fd dir = open_parent_beneath(root, relative, parts, false, true);
+  const unique_fd dir = open_parent_beneath(root, relative, parts, false, true);
   if (dir.get() < 0) return std::nullopt;
   struct stat st {};
   if (::fstatat(dir.get(), parts.back().c_str(), &st, AT_SYMLINK_NOFOLLOW) != 0) {

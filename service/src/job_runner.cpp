@@ -4,7 +4,6 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <new>
@@ -17,13 +16,10 @@
 #include "bluenoise/service/job.h"
 #include "bluenoise/service/report_json.h"
 #include "bluenoise/service/sha256.h"
+#include "bluenoise/stopwatch.h"
 
 namespace bluenoise::service {
 namespace {
-
-double wall_now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
 
 double thread_cpu_ms() {
   rusage usage{};
@@ -31,19 +27,6 @@ double thread_cpu_ms() {
   return static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) * 1e3 +
          static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec) * 1e-3;
 }
-
-class Stopwatch {
- public:
-  double lap() {
-    const auto now = std::chrono::steady_clock::now();
-    const double ms = std::chrono::duration<double, std::milli>(now - last_).count();
-    last_ = now;
-    return ms;
-  }
-
- private:
-  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
-};
 
 /// Maps an exception from reading or sampling to a failure (Cancelled is handled by the caller).
 JobFailure failure_from_current_exception() {
@@ -280,7 +263,9 @@ nlohmann::json failure_result(const std::string& job_id, const JobFailure& failu
 
 JobRun run_job(const JobContext& context, const std::string& job_path, const std::string& file_name,
                int attempt, const JobTimes& times) {
-  const double started = wall_now();
+  // Timestamps (and the total) come from the service's Clock; the stages are timed with a
+  // monotonic Stopwatch, as the pipeline times its own stages.
+  const double started = context.clock.now();
   const double cpu_start = thread_cpu_ms();
   Stopwatch clock;
   JobRun run;
@@ -384,7 +369,7 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
     outputs = nlohmann::json::array();
   }
 
-  const double finished = wall_now();
+  const double finished = context.clock.now();
   timings["total"] = (finished - started) * 1e3;
   run.result = result_skeleton(run.job_id, run.disposition, run.failure, attempt, context.worker,
                                times, started, finished);

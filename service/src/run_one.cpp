@@ -93,7 +93,9 @@ std::optional<nlohmann::json> committed_result(FileSystem& fs, const std::string
   return old;
 }
 
-/// Stops the job at its timeout or when SIGTERM/SIGINT arrives.
+/// Stops the job at its timeout or when SIGTERM/SIGINT arrives. The deadline is a monotonic
+/// local timer (steady_clock), not the Clock: a timeout must hold even when the system time is
+/// set, and run-one has no fake clock to obey.
 class Watchdog {
  public:
   Watchdog(double timeout_s, std::atomic<bool>& cancel, std::atomic<bool>& timed_out)
@@ -247,8 +249,8 @@ int run_one(const RunOneOptions& options) {
 
   const WorkerInfo worker = this_worker("run-one-" + std::to_string(getpid()));
   std::atomic<bool> cancel{false}, timed_out{false};
-  const double claimed =
-      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const SystemClock clock;
+  const double claimed = clock.now();
   JobRun run;
   {
     Watchdog watchdog(timeout_s, cancel, timed_out);
@@ -256,6 +258,7 @@ int run_one(const RunOneOptions& options) {
         .fs = fs,
         .config = config,
         .worker = worker,
+        .clock = clock,
         .cancel = CancelFlag{&cancel},
         .spool_root = {},  // no spool: only the output root's free space counts
         .on_stage = [&](std::string_view stage, double ms) {

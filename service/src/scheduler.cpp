@@ -368,6 +368,7 @@ JobRun Scheduler::run(const Claim& claim, CancelFlag cancel) {
       .fs = fs_,
       .config = config_,
       .worker = worker_,
+      .clock = clock_,
       .cancel = cancel,
       .spool_root = spool_.root(),
       .on_stage =

@@ -14,7 +14,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -29,28 +28,10 @@
 #include "bluenoise/service/event_log.h"
 #include "bluenoise/service/job.h"
 #include "bluenoise/service/scheduler.h"
+#include "bluenoise/unique_fd.h"
 
 namespace bluenoise::service {
 namespace {
-
-/// A file descriptor closed on scope exit.
-class Fd {
- public:
-  explicit Fd(int fd = -1) : fd_(fd) {}
-  Fd(const Fd&) = delete;
-  Fd& operator=(const Fd&) = delete;
-  Fd& operator=(Fd&& other) noexcept {
-    std::swap(fd_, other.fd_);
-    return *this;
-  }
-  ~Fd() {
-    if (fd_ >= 0) close(fd_);
-  }
-  [[nodiscard]] int get() const { return fd_; }
-
- private:
-  int fd_;
-};
 
 enum class StopReason : int { None = 0, Timeout = 1, Drain = 2 };
 
@@ -128,8 +109,8 @@ int serve(const ServeOptions& options) {
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  const Fd signal_fd(signalfd(-1, &signals, SFD_NONBLOCK | SFD_CLOEXEC));
-  const Fd done_fd(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
+  const unique_fd signal_fd(signalfd(-1, &signals, SFD_NONBLOCK | SFD_CLOEXEC));
+  const unique_fd done_fd(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
 
   keep_freed_memory();
   PosixFileSystem fs;
@@ -143,16 +124,16 @@ int serve(const ServeOptions& options) {
                                         : static_cast<int>(ErrorCode::CannotCreateOutput);
   }
 
-  Fd inotify_fd;
+  unique_fd inotify_fd;
   const auto watch_inbox = [&] {
     return inotify_add_watch(inotify_fd.get(), scheduler.spool().inbox().c_str(),
                              IN_MOVED_TO | IN_CLOSE_WRITE | IN_DELETE_SELF | IN_MOVE_SELF) >= 0;
   };
   if (!options.poll) {
-    inotify_fd = Fd(inotify_init1(IN_NONBLOCK | IN_CLOEXEC));
+    inotify_fd = unique_fd(inotify_init1(IN_NONBLOCK | IN_CLOEXEC));
     if (inotify_fd.get() < 0 || !watch_inbox()) {
       log.warn("inotify_unavailable", {{"message", "falling back to polling"}});
-      inotify_fd = Fd();
+      inotify_fd = unique_fd();
     }
   }
   // Without inotify, discovery is the rescan timer, at least once a second.
@@ -269,7 +250,7 @@ int serve(const ServeOptions& options) {
         log.info("inotify_rearmed", {{"path", scheduler.spool().inbox()}});
       } else {
         log.warn("inotify_unavailable", {{"message", "falling back to polling"}});
-        inotify_fd = Fd();
+        inotify_fd = unique_fd();
       }
       scheduler.rescan();
     }
@@ -338,8 +319,7 @@ nlohmann::json read_status(const std::string& path) {
 }  // namespace
 
 int healthcheck(const std::string& spool, const std::string& instance) {
-  const double now =
-      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const double now = SystemClock().now();
   const std::string dir = join(spool, "instances");
   constexpr std::string_view kSuffix = ".status.json";
   std::vector<std::string> names;

@@ -10,6 +10,8 @@
 #include <string>
 #include <string_view>
 
+#include "bluenoise/service/clock.h"
+
 namespace spdlog {
 class logger;
 }
@@ -22,8 +24,10 @@ class EventLog {
  public:
   /// Logs to stderr.
   EventLog(LogFormat format, std::string_view level);
-  /// Logs to the given logger (tests use an ostream sink).
-  EventLog(LogFormat format, std::string_view level, std::shared_ptr<spdlog::logger> logger);
+  /// Logs to the given logger (tests use an ostream sink), stamping each line with `clock`
+  /// (nullptr: the system clock; it must outlive the log).
+  EventLog(LogFormat format, std::string_view level, std::shared_ptr<spdlog::logger> logger,
+           const Clock* clock = nullptr);
 
   void event(spdlog::level::level_enum level, std::string_view name, const nlohmann::json& fields);
   void info(std::string_view name, const nlohmann::json& fields = nlohmann::json::object()) {
@@ -42,6 +46,7 @@ class EventLog {
  private:
   LogFormat format_;
   std::shared_ptr<spdlog::logger> logger_;
+  const Clock* clock_;
 };
 
 /// Parses "json" / "text"; throws bluenoise::Error(Usage) otherwise.

@@ -13,6 +13,7 @@
 
 #include "bluenoise/errors.h"
 #include "bluenoise/pipeline.h"
+#include "bluenoise/service/clock.h"
 #include "bluenoise/service/config.h"
 #include "bluenoise/service/failure.h"
 #include "bluenoise/service/file_system.h"
@@ -32,6 +33,8 @@ struct JobContext {
   FileSystem& fs;
   const ServiceConfig& config;
   const WorkerInfo& worker;
+  /// The result's timestamps and total time.
+  const Clock& clock;
   CancelFlag cancel;
   /// The spool root, whose free space counts for min_free_bytes like the output root's ("" =
   /// not checked, as in run-one).
