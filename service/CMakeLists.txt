@@ -4,6 +4,7 @@ set(BLUENOISE_SERVICE_SOURCES
   src/commands.cpp
   src/failure.cpp
   src/strict_json.cpp
+  src/pipeline_options.cpp
   src/job.cpp
   src/config.cpp
   src/file_system.cpp

@@ -4,6 +4,7 @@
 // through both the parser and the schema, and the two must agree except where listed.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -13,6 +14,7 @@
 
 #include "bluenoise/service/failure.h"
 #include "bluenoise/service/job.h"
+#include "bluenoise/service/pipeline_options.h"
 #include "bluenoise/service/strict_json.h"
 #include "cli_runner.h"
 #include "test_support.h"
@@ -572,6 +574,31 @@ TEST(JobParse, PipelineOptionsFollowTheJob) {
       "job-1.json", JobLimits{});
   EXPECT_EQ(relaxed.mesh_relax, 5);
   EXPECT_EQ(pipeline_options(relaxed).triangulation.relax_iterations, 5);
+}
+
+TEST(SamplingRequest, OutputProblemsAreFoundInOneOrderForEveryFrontEnd) {
+  const auto problem = [](std::string samples, std::string mesh, int relax) {
+    SamplingRequest request;
+    request.samples_out = std::move(samples);
+    request.mesh_out = std::move(mesh);
+    request.mesh_relax = relax;
+    return output_problem(request);
+  };
+  EXPECT_EQ(problem("s.ply", "", 0), OutputProblem::None);
+  EXPECT_EQ(problem("s.ply", "r.OFF", 3), OutputProblem::None);
+  EXPECT_EQ(problem("s.ply", "", 1), OutputProblem::RelaxWithoutMesh);
+  EXPECT_EQ(problem("s.ply", "r.stl", 0), OutputProblem::MeshFormat);
+  EXPECT_EQ(problem("s.txt", "s.txt", 0), OutputProblem::MeshFormat) << "the format first";
+  EXPECT_EQ(problem("out/s.ply", "out/s.ply", 2), OutputProblem::MeshIsSamples);
+}
+
+TEST(SamplingRequest, TheCancelTokenReachesThePipelineOptions) {
+  std::atomic<bool> raised{false};
+  const PipelineOptions options = pipeline_options(SamplingRequest{}, CancelFlag{&raised});
+  EXPECT_NO_THROW(options.sampling.cancel.check());
+  raised = true;
+  EXPECT_THROW(options.sampling.cancel.check(), Cancelled);
+  EXPECT_NO_THROW(pipeline_options(SamplingRequest{}).sampling.cancel.check()) << "default: never";
 }
 
 TEST(JobFileName, GivesTheIdOrNothing) {

@@ -21,6 +21,7 @@
 #include "bluenoise/service/analyze_command.h"
 #include "bluenoise/service/config.h"
 #include "bluenoise/service/job_runner.h"
+#include "bluenoise/service/pipeline_options.h"
 #include "bluenoise/service/report_json.h"
 #include "bluenoise/service/run_one.h"
 #include "bluenoise/service/server.h"
@@ -49,19 +50,44 @@ struct SampleArgs {
   std::uint64_t max_memory = 0;  ///< --max-memory: 0 = default_max_memory_bytes()
 };
 
-/// "auto" or a non-negative integer K.
-void parse_subdivision(const std::string& text, PipelineOptions& options) {
-  if (text == "auto") {
-    options.subdivision = SubdivisionMode::Auto;
-    return;
-  }
+/// "auto" (nullopt) or a non-negative integer K.
+std::optional<int> parse_subdivision(const std::string& text) {
+  if (text == "auto") return std::nullopt;
   int levels = -1;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), levels);
   if (ec != std::errc{} || end != text.data() + text.size() || levels < 0 || levels > 12)
     throw Error(ErrorCode::Usage,
                 "--subdivision must be 'auto' or an integer 0..12, not '" + text + "'");
-  options.subdivision = SubdivisionMode::Uniform;
-  options.subdivision_levels = levels;
+  return levels;
+}
+
+/// The arguments as a request; refuses (before any work) outputs that cannot be written.
+service::SamplingRequest sampling_request(const SampleArgs& args) {
+  service::SamplingRequest request;
+  request.target_samples = args.target;
+  request.seed = args.seed;
+  request.exact = args.exact;
+  request.features = !args.uniform;
+  request.geodesic = args.geodesic == "dijkstra" ? Geodesic::Dijkstra : Geodesic::Fmm;
+  request.conflict = args.conflict == "search" ? ConflictMetric::Search : ConflictMetric::Chord;
+  request.paper_classifier = args.classifier == "paper";
+  request.subdivision_levels = parse_subdivision(args.subdivision);
+  request.alpha = args.alpha;
+  request.samples_out = args.output;
+  request.mesh_out = args.mesh_out;
+  request.mesh_relax = args.relax;
+  switch (service::output_problem(request)) {
+    case service::OutputProblem::None:
+      break;
+    case service::OutputProblem::MeshFormat:
+      throw Error(ErrorCode::Usage, "--mesh-out '" + args.mesh_out +
+                                        "': the remesh is written as .ply, .obj or .off");
+    case service::OutputProblem::MeshIsSamples:
+      throw Error(ErrorCode::Usage, "--mesh-out must differ from -o ('" + args.output + "')");
+    case service::OutputProblem::RelaxWithoutMesh:
+      throw Error(ErrorCode::Usage, "--relax shapes the remesh: it needs --mesh-out");
+  }
+  return request;
 }
 
 void write_text_file(const std::string& path, const std::string& text) {
@@ -73,28 +99,7 @@ void write_text_file(const std::string& path, const std::string& text) {
 }
 
 int run_sample(const SampleArgs& args) {
-  PipelineOptions options;
-  options.sampling.target_samples = args.target;
-  options.sampling.seed = args.seed;
-  options.sampling.count = args.exact ? CountMode::Exact : CountMode::Approximate;
-  options.sampling.geodesic = args.geodesic == "dijkstra" ? Geodesic::Dijkstra : Geodesic::Fmm;
-  options.sampling.conflict =
-      args.conflict == "search" ? ConflictMetric::Search : ConflictMetric::Chord;
-  options.sampling.alpha = args.alpha;
-  options.features = args.uniform ? FeatureMode::Uniform : FeatureMode::Classify;
-  if (args.classifier == "paper") options.classification = paper_classification();
-  parse_subdivision(args.subdivision, options);
-  options.triangulate = !args.mesh_out.empty();
-  if (options.triangulate) {
-    if (!output_mesh_format(args.mesh_out))  // refused before the work, not after
-      throw Error(ErrorCode::Usage, "--mesh-out '" + args.mesh_out +
-                                        "': the remesh is written as .ply, .obj or .off");
-    if (std::filesystem::path(args.mesh_out) == std::filesystem::path(args.output))
-      throw Error(ErrorCode::Usage, "--mesh-out must differ from -o ('" + args.output + "')");
-  } else if (args.relax > 0) {
-    throw Error(ErrorCode::Usage, "--relax shapes the remesh: it needs --mesh-out");
-  }
-  options.triangulation.relax_iterations = args.relax;
+  const PipelineOptions options = service::pipeline_options(sampling_request(args));
 
   std::optional<tbb::global_control> threads;
   if (args.threads > 0)

@@ -182,19 +182,28 @@ JobSpec parse_job(std::string_view bytes, std::string_view file_name, const JobL
     if (!ends_with_ply(job.samples_out))
       outputs.fail("samples", "must end in \".ply\" (samples are written as PLY), not " +
                                   describe_value(json(job.samples_out)));
+    const auto check_outputs = [&] {
+      switch (output_problem(job)) {
+        case OutputProblem::None:
+          return;
+        case OutputProblem::MeshFormat:
+          outputs.fail("mesh", "must end in \".ply\", \".obj\" or \".off\", not " +
+                                   describe_value(json(job.mesh_out)));
+        case OutputProblem::MeshIsSamples:
+          outputs.fail("mesh", "must differ from outputs.samples");
+        case OutputProblem::RelaxWithoutMesh:
+          outputs.fail("mesh_relax", "shapes the remesh: it needs outputs.mesh");
+      }
+    };
     job.mesh_out = outputs.optional_string("mesh").value_or("");
     if (outputs.has("mesh")) {
       check_relative_path(job.mesh_out, source, "outputs.mesh");
       check_output_name_lengths(job.mesh_out, source, "outputs.mesh");
-      if (job.mesh_out == job.samples_out) outputs.fail("mesh", "must differ from outputs.samples");
-      if (!output_mesh_format(job.mesh_out))
-        outputs.fail("mesh", "must end in \".ply\", \".obj\" or \".off\", not " +
-                                 describe_value(json(job.mesh_out)));
+      check_outputs();  // the mesh path is judged before mesh_relax is read
     }
     job.mesh_relax = static_cast<int>(
         outputs.optional_integer("mesh_relax", 0, kMaxRelaxIterations).value_or(0));
-    if (job.mesh_relax > 0 && job.mesh_out.empty())
-      outputs.fail("mesh_relax", "shapes the remesh: it needs outputs.mesh");
+    check_outputs();
     job.ascii = outputs.optional_bool("ascii").value_or(false);
   }
 
@@ -205,25 +214,6 @@ JobSpec parse_job(std::string_view bytes, std::string_view file_name, const JobL
                         .value_or(limits.default_timeout_s);
   }
   return job;
-}
-
-PipelineOptions pipeline_options(const JobSpec& job) {
-  PipelineOptions options;
-  options.sampling.target_samples = job.target_samples;
-  options.sampling.seed = job.seed;
-  options.sampling.count = job.exact ? CountMode::Exact : CountMode::Approximate;
-  options.sampling.geodesic = job.geodesic;
-  options.sampling.alpha = job.alpha;  // 0: the calibrated default for the feature mode
-  options.features = job.features ? FeatureMode::Classify : FeatureMode::Uniform;
-  if (job.subdivision_levels) {
-    options.subdivision = SubdivisionMode::Uniform;
-    options.subdivision_levels = *job.subdivision_levels;
-  } else {
-    options.subdivision = SubdivisionMode::Auto;
-  }
-  options.triangulate = !job.mesh_out.empty();
-  options.triangulation.relax_iterations = job.mesh_relax;
-  return options;
 }
 
 }  // namespace bluenoise::service

@@ -297,8 +297,7 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
     if (!context.spool_root.empty())
       check_free_space(fs, context.spool_root, "spool", config.min_free_bytes);
 
-    PipelineOptions options = pipeline_options(job);
-    options.sampling.cancel = context.cancel;
+    PipelineOptions options = pipeline_options(job, context.cancel);
     options.on_stage = [&](std::string_view stage, double ms) {
       timings[std::string(stage)] = ms;
       if (context.on_stage) context.on_stage(stage, ms);

@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "bluenoise/pipeline.h"
+#include "bluenoise/service/pipeline_options.h"
 #include "bluenoise/service/strict_json.h"
 
 namespace bluenoise::service {
@@ -21,20 +22,12 @@ struct JobLimits {
   double max_timeout_s = 86'400.0;
 };
 
-struct JobSpec {
+/// A job: its sampling request (the "sampling" fields and the outputs, samples_out and mesh_out
+/// relative to output_root), and what only a job has.
+struct JobSpec : SamplingRequest {
   std::string job_id;
   std::string input_mesh;  ///< relative to input_root, already checked by check_relative_path
-  std::size_t target_samples = 0;
-  std::uint64_t seed = 0;
-  bool exact = false;    ///< sampling.count == "exact"
-  bool features = true;  ///< false: --uniform
-  Geodesic geodesic = Geodesic::Fmm;
-  std::optional<int> subdivision_levels;  ///< nullopt: "auto"
-  double alpha = 0.0;                     ///< 0: calibrated default
-  bool ascii = false;                     ///< outputs.ascii: ASCII PLY
-  std::string samples_out;                ///< relative to output_root
-  std::string mesh_out;                   ///< "" when not asked for
-  int mesh_relax = 0;                     ///< outputs.mesh_relax: relaxation passes
+  bool ascii = false;      ///< outputs.ascii: ASCII PLY
   double timeout_s = 600.0;
 };
 
@@ -53,8 +46,5 @@ struct JobSpec {
 /// Lexical path rule for job paths: non-empty, relative, no "." or ".." component, no empty
 /// component, no NUL, at most 4096 bytes. Throws JobError(BadJob) naming `field`.
 void check_relative_path(std::string_view path, std::string_view source, std::string_view field);
-
-/// The pipeline options a job asks for.
-[[nodiscard]] PipelineOptions pipeline_options(const JobSpec& job);
 
 }  // namespace bluenoise::service
