@@ -15,6 +15,7 @@ set(BLUENOISE_SERVICE_SOURCES
   src/spool.cpp
   src/job_runner.cpp
   src/scheduler.cpp
+  src/status_writer.cpp
   src/server.cpp
   src/run_one.cpp
   src/analyze_command.cpp

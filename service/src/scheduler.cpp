@@ -17,6 +17,7 @@
 #include "bluenoise/service/crash_point.h"
 #include "bluenoise/service/job.h"
 #include "bluenoise/service/sha256.h"
+#include "status_writer.h"
 
 namespace bluenoise::service {
 namespace {
@@ -188,124 +189,12 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
   while (claims.size() < capacity) {
     const std::optional<std::string> next = next_pending();
     if (!next) break;
-    const std::string& inbox_name = *next;
     // Over-long names are claimed under a shortened one, so that every spool name (results,
     // temp files) stays under NAME_MAX; such a name is never a job id.
-    const std::string name = spool_name(inbox_name);
+    const std::string name = spool_name(*next);
     int attempt_begun = 0;
     try {
-      const std::string inbox_path = join(spool_.inbox(), inbox_name);
-      const EntryKind kind = fs_.kind(inbox_path);
-      if (kind == EntryKind::Missing || kind == EntryKind::Directory) continue;
-      bool running_here = false;
-      {
-        std::scoped_lock lock(mutex_);
-        running_here = in_flight_.count(name) > 0;
-      }
-      if (running_here) {  // resubmitted while it runs here: it waits until this run ends
-        defer_resubmission(name, "this instance");
-        continue;
-      }
-      // A job with crashed attempts may be what killed the worker, or it may only have been in
-      // flight beside the job that did: it runs alone, so only the culprit is charged again.
-      const int crashed_before = spool_.attempts(name).crashed;
-      const bool suspect = crashed_before > 0 && crashed_before < config_.max_attempts;
-      if (suspect) {
-        bool busy = false;
-        {
-          std::scoped_lock lock(mutex_);
-          busy = !in_flight_.empty();
-        }
-        if (busy) {
-          hold_suspect(name);
-          break;
-        }
-      }
-      if (!spool_.claim(instance(), inbox_name, name)) continue;  // another one was faster
-      // The same id claimed by another live instance: resubmitted while that one runs it. Its
-      // attempt is not a crash, and running it twice would break the committed checksum; the
-      // copy waits in deferred/ (a committed id then makes it a duplicate).
-      if (kind == EntryKind::Regular && name == inbox_name) {
-        bool busy_elsewhere = false;
-        for (const std::string& owner : spool_.other_claimants(instance(), name))
-          if (!fs_.try_lock(spool_.lock_file(owner))) busy_elsewhere = true;
-        if (busy_elsewhere) {
-          spool_.defer(instance(), name, clock_.now() + config_.backoff_initial_s);
-          note_resubmission_deferred(name, "another instance");
-          continue;
-        }
-      }
-      // The mtime after the rename (which keeps it): before it, another instance may take it.
-      std::optional<double> enqueued;
-      if (kind == EntryKind::Regular) enqueued = fs_.mtime(join(spool_.claimed(instance()), name));
-      crash_point("after_claim", name);
-      JobTimes times{enqueued, clock_.now()};
-
-      if (kind != EntryKind::Regular) {
-        settle_without_running(
-            name,
-            {FailureKind::NotAJob,
-             "inbox/" + shown_name(inbox_name) + " is not a regular file (" +
-                 (kind == EntryKind::Symlink ? "a symbolic link, not followed" : "a special file") +
-                 ")"},
-            1, times);
-        continue;
-      }
-      if (!job_id_from_file_name(name)) {
-        settle_without_running(
-            name,
-            {FailureKind::NotAJob, "inbox/" + shown_name(inbox_name) +
-                                       ": not a job file name (want <job_id>.json with job_id "
-                                       "made of [A-Za-z0-9._-], at most 128 characters)"},
-            1, times);
-        continue;
-      }
-      if (spool_.committed_status(name)) {  // committed before: never run twice
-        roll_forward(instance(), name);
-        std::scoped_lock lock(mutex_);
-        ++counters_.duplicates;
-        continue;
-      }
-      const Spool::Attempts attempts = spool_.attempts(name);
-      if (attempts.crashed > 0)
-        remove_stale_output_temps(fs_, config_, join(spool_.claimed(instance()), name), name);
-      if (attempts.crashed >= config_.max_attempts) {
-        std::string list;
-        for (const std::string& a : attempts.crashed_names) list += (list.empty() ? "" : ", ") + a;
-        settle_without_running(
-            name,
-            {FailureKind::Poison, name + ": the worker died during " +
-                                      std::to_string(attempts.crashed) + " attempts (" + list +
-                                      " under work/" + name + "/); max_attempts is " +
-                                      std::to_string(config_.max_attempts)},
-            attempts.next, times);
-        std::scoped_lock lock(mutex_);
-        ++counters_.poisoned;
-        continue;
-      }
-      Claim c{name, attempts.next, times};
-      attempt_begun = c.attempt;
-      spool_.begin_attempt(name, c.attempt,
-                           nlohmann::json{{"instance", instance()},
-                                          {"pid", worker_.pid},
-                                          {"host", worker_.host},
-                                          {"claimed", rfc3339(times.claimed)}}
-                               .dump());
-      crash_point("after_attempt_dir", name);
-      log_.info("job_claimed", {{"job", name},
-                                {"attempt", c.attempt},
-                                {"queue_wait_ms",
-                                 enqueued ? std::max(0.0, times.claimed - *enqueued) * 1e3 : 0.0}});
-      {
-        std::scoped_lock lock(mutex_);
-        in_flight_[name] = c;
-        if (suspect) solo_ = name;
-      }
-      claims.push_back(std::move(c));
-      if (suspect) {
-        log_.info("job_runs_alone", {{"job", name}, {"crashed_attempts", attempts.crashed}});
-        break;
-      }
+      if (claim_one(*next, name, attempt_begun, claims) == ClaimStep::Stop) break;
     } catch (const Error& e) {
       // The spool refused a step of the claim (full, or an I/O error): give the job back and
       // pause claiming, rather than dying with the jobs that run beside it.
@@ -314,6 +203,132 @@ std::vector<Claim> Scheduler::claim(std::size_t capacity) {
     }
   }
   return claims;
+}
+
+Scheduler::ClaimStep Scheduler::claim_one(const std::string& inbox_name, const std::string& name,
+                                          int& attempt_begun, std::vector<Claim>& claims) {
+  const EntryKind kind = fs_.kind(join(spool_.inbox(), inbox_name));
+  if (kind == EntryKind::Missing || kind == EntryKind::Directory) return ClaimStep::Next;
+  if (in_flight_here(name)) {  // resubmitted while it runs here: it waits until this run ends
+    defer_resubmission(name, "this instance");
+    return ClaimStep::Next;
+  }
+  // A job with crashed attempts may be what killed the worker, or it may only have been in
+  // flight beside the job that did: it runs alone, so only the culprit is charged again.
+  const int crashed_before = spool_.attempts(name).crashed;
+  const bool suspect = crashed_before > 0 && crashed_before < config_.max_attempts;
+  if (suspect && any_in_flight()) {
+    hold_suspect(name);
+    return ClaimStep::Stop;
+  }
+  if (!spool_.claim(instance(), inbox_name, name)) return ClaimStep::Next;  // another was faster
+  // The same id claimed by another live instance: resubmitted while that one runs it. Its
+  // attempt is not a crash, and running it twice would break the committed checksum; the
+  // copy waits in deferred/ (a committed id then makes it a duplicate).
+  if (kind == EntryKind::Regular && name == inbox_name && running_elsewhere(name)) {
+    spool_.defer(instance(), name, clock_.now() + config_.backoff_initial_s);
+    note_resubmission_deferred(name, "another instance");
+    return ClaimStep::Next;
+  }
+  // The mtime after the rename (which keeps it): before it, another instance may take it.
+  std::optional<double> enqueued;
+  if (kind == EntryKind::Regular) enqueued = fs_.mtime(join(spool_.claimed(instance()), name));
+  crash_point("after_claim", name);
+  const JobTimes times{enqueued, clock_.now()};
+  if (settle_if_not_a_job(inbox_name, name, kind, times)) return ClaimStep::Next;
+  if (spool_.committed_status(name)) {  // committed before: never run twice
+    roll_forward(instance(), name);
+    std::scoped_lock lock(mutex_);
+    ++counters_.duplicates;
+    return ClaimStep::Next;
+  }
+  const Spool::Attempts attempts = spool_.attempts(name);
+  if (attempts.crashed > 0)
+    remove_stale_output_temps(fs_, config_, join(spool_.claimed(instance()), name), name);
+  if (settle_if_poison(name, attempts, times)) return ClaimStep::Next;
+  attempt_begun = attempts.next;
+  claims.push_back(begin_claim(name, attempts.next, times, suspect));
+  if (!suspect) return ClaimStep::Next;
+  log_.info("job_runs_alone", {{"job", name}, {"crashed_attempts", attempts.crashed}});
+  return ClaimStep::Stop;
+}
+
+bool Scheduler::in_flight_here(const std::string& name) const {
+  std::scoped_lock lock(mutex_);
+  return in_flight_.count(name) > 0;
+}
+
+bool Scheduler::any_in_flight() const {
+  std::scoped_lock lock(mutex_);
+  return !in_flight_.empty();
+}
+
+bool Scheduler::running_elsewhere(const std::string& name) {
+  bool busy_elsewhere = false;
+  for (const std::string& owner : spool_.other_claimants(instance(), name))
+    if (!fs_.try_lock(spool_.lock_file(owner))) busy_elsewhere = true;
+  return busy_elsewhere;
+}
+
+bool Scheduler::settle_if_not_a_job(const std::string& inbox_name, const std::string& name,
+                                    EntryKind kind, const JobTimes& times) {
+  if (kind != EntryKind::Regular) {
+    settle_without_running(
+        name,
+        {FailureKind::NotAJob,
+         "inbox/" + shown_name(inbox_name) + " is not a regular file (" +
+             (kind == EntryKind::Symlink ? "a symbolic link, not followed" : "a special file") +
+             ")"},
+        1, times);
+    return true;
+  }
+  if (!job_id_from_file_name(name)) {
+    settle_without_running(
+        name,
+        {FailureKind::NotAJob, "inbox/" + shown_name(inbox_name) +
+                                   ": not a job file name (want <job_id>.json with job_id "
+                                   "made of [A-Za-z0-9._-], at most 128 characters)"},
+        1, times);
+    return true;
+  }
+  return false;
+}
+
+bool Scheduler::settle_if_poison(const std::string& name, const Spool::Attempts& attempts,
+                                 const JobTimes& times) {
+  if (attempts.crashed < config_.max_attempts) return false;
+  std::string list;
+  for (const std::string& a : attempts.crashed_names) list += (list.empty() ? "" : ", ") + a;
+  settle_without_running(
+      name,
+      {FailureKind::Poison, name + ": the worker died during " + std::to_string(attempts.crashed) +
+                                " attempts (" + list + " under work/" + name +
+                                "/); max_attempts is " + std::to_string(config_.max_attempts)},
+      attempts.next, times);
+  std::scoped_lock lock(mutex_);
+  ++counters_.poisoned;
+  return true;
+}
+
+Claim Scheduler::begin_claim(const std::string& name, int attempt, const JobTimes& times,
+                             bool suspect) {
+  Claim c{name, attempt, times};
+  spool_.begin_attempt(name, c.attempt,
+                       nlohmann::json{{"instance", instance()},
+                                      {"pid", worker_.pid},
+                                      {"host", worker_.host},
+                                      {"claimed", rfc3339(times.claimed)}}
+                           .dump());
+  crash_point("after_attempt_dir", name);
+  log_.info("job_claimed",
+            {{"job", name},
+             {"attempt", c.attempt},
+             {"queue_wait_ms",
+              times.enqueued ? std::max(0.0, times.claimed - *times.enqueued) * 1e3 : 0.0}});
+  std::scoped_lock lock(mutex_);
+  in_flight_[name] = c;
+  if (suspect) solo_ = name;
+  return c;
 }
 
 void Scheduler::hand_back(const std::string& name, int attempt, const Error& error,
@@ -725,87 +740,33 @@ void Scheduler::write_status(std::string_view state) {
         return std::nullopt;
       }
     };
-    const std::optional<std::uint64_t> free_output = free_of(config_.output_root);
-    const std::optional<std::uint64_t> free_spool = free_of(spool_.root());
-    const bool disk_low =
-        !free_output || !free_spool || std::min(*free_output, *free_spool) < config_.min_free_bytes;
-    const auto json_of = [](const std::optional<std::uint64_t>& v) {
-      return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
-    };
-    const nlohmann::json counts = spool_.counts();
-    const SchedulerCounters c = counters();
-    const nlohmann::json status = {{"schema_version", 1},
-                                   {"instance", instance()},
-                                   {"host", worker_.host},
-                                   {"pid", worker_.pid},
-                                   {"version", worker_.version},
-                                   {"state", state},
-                                   {"started_at", rfc3339(started_at_)},
-                                   {"updated_at", rfc3339(now)},
-                                   {"updated_at_s", now},
-                                   {"heartbeat_interval_s", config_.heartbeat_interval_s},
-                                   {"spool", counts},
-                                   {"in_flight", in_flight_json()},
-                                   {"processed",
-                                    {{"succeeded", c.succeeded},
-                                     {"failed", c.failed},
-                                     {"rejected", c.rejected},
-                                     {"deferred", c.deferred},
-                                     {"released", c.released},
-                                     {"recovered", c.recovered},
-                                     {"poisoned", c.poisoned},
-                                     {"duplicates", c.duplicates}}},
-                                   {"conditions",
-                                    {{"disk_low", disk_low},
-                                     {"spool_ok", spool_ok_.load()},
-                                     {"free_bytes_output", json_of(free_output)},
-                                     {"free_bytes_spool", json_of(free_spool)},
-                                     {"min_free_bytes", config_.min_free_bytes}}}};
-    const std::string text = json_text(status);
+    StatusSnapshot snapshot{.worker = worker_,
+                            .state = state,
+                            .started_at = started_at_,
+                            .now = now,
+                            .heartbeat_interval_s = config_.heartbeat_interval_s,
+                            .spool_counts = spool_.counts(),
+                            .in_flight = in_flight_json(),
+                            .in_flight_count = 0,  // with the stages, under the lock below
+                            .counters = counters(),
+                            .stages = {},
+                            .free_output = free_of(config_.output_root),
+                            .free_spool = free_of(spool_.root()),
+                            .min_free_bytes = config_.min_free_bytes,
+                            .spool_ok = spool_ok_.load()};
+    {
+      std::scoped_lock lock(mutex_);
+      snapshot.stages = stage_totals_;
+      snapshot.in_flight_count = in_flight_.size();
+    }
+    const std::string text = json_text(status_json(snapshot));
     fs_.write_atomic(spool_.instance_status_file(instance()), text, false);
     fs_.write_atomic(spool_.status_file(), text, false);
     if (!config_.metrics_file.empty())
-      fs_.write_atomic(config_.metrics_file, metrics_text(counts, disk_low), false);
+      fs_.write_atomic(config_.metrics_file, metrics_text(snapshot), false);
   } catch (const Error& e) {
     log_.error("status_write_failed", {{"message", e.what()}});
   }
-}
-
-std::string Scheduler::metrics_text(const nlohmann::json& counts, bool disk_low) const {
-  const SchedulerCounters c = counters();
-  std::string text =
-      "# HELP bluenoise_jobs_total Jobs this instance finished, by outcome.\n"
-      "# TYPE bluenoise_jobs_total counter\n";
-  for (const auto& [status, n] : {std::pair<const char*, std::size_t>{"succeeded", c.succeeded},
-                                  {"failed", c.failed},
-                                  {"rejected", c.rejected},
-                                  {"deferred", c.deferred},
-                                  {"released", c.released},
-                                  {"poisoned", c.poisoned}})
-    text +=
-        "bluenoise_jobs_total{outcome=\"" + std::string(status) + "\"} " + std::to_string(n) + "\n";
-  text +=
-      "# HELP bluenoise_spool_jobs Job files per spool folder.\n"
-      "# TYPE bluenoise_spool_jobs gauge\n";
-  for (const auto& [folder, n] : counts.items())
-    text += "bluenoise_spool_jobs{folder=\"" + folder + "\"} " + n.dump() + "\n";
-  text +=
-      "# HELP bluenoise_stage_seconds Time spent per pipeline stage.\n"
-      "# TYPE bluenoise_stage_seconds summary\n";
-  {
-    std::scoped_lock lock(mutex_);
-    for (const auto& [stage, total] : stage_totals_) {
-      text += "bluenoise_stage_seconds_sum{stage=\"" + stage + "\"} " +
-              std::to_string(total.first / 1e3) + "\n";
-      text += "bluenoise_stage_seconds_count{stage=\"" + stage + "\"} " +
-              std::to_string(total.second) + "\n";
-    }
-    text += "# TYPE bluenoise_jobs_in_flight gauge\nbluenoise_jobs_in_flight " +
-            std::to_string(in_flight_.size()) + "\n";
-  }
-  text += "# TYPE bluenoise_disk_low gauge\nbluenoise_disk_low " +
-          std::string(disk_low ? "1" : "0") + "\n";
-  return text;
 }
 
 void Scheduler::reject_duplicate(const std::string& owner, const std::string& name,

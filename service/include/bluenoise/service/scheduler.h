@@ -107,6 +107,24 @@ class Scheduler {
   bool take_inbox_recreated();
 
  private:
+  enum class ClaimStep { Next, Stop };  ///< after one inbox entry: try the next one, or stop
+  /// One step of claim(): settles, defers or claims the inbox entry `inbox_name` (spool name
+  /// `name`), appending a claim to `claims`; `attempt_begun` is set once an attempt folder may
+  /// exist (for hand_back()).
+  ClaimStep claim_one(const std::string& inbox_name, const std::string& name, int& attempt_begun,
+                      std::vector<Claim>& claims);
+  [[nodiscard]] bool in_flight_here(const std::string& name) const;
+  [[nodiscard]] bool any_in_flight() const;
+  /// Another live instance (its lock is held) has claimed the same name.
+  [[nodiscard]] bool running_elsewhere(const std::string& name);
+  /// Settles a claimed entry that is not a regular file or has no job name; true if it did.
+  bool settle_if_not_a_job(const std::string& inbox_name, const std::string& name,
+                           EntryKind kind, const JobTimes& times);
+  /// Settles as poison a job whose crashed attempts reached max_attempts; true if it did.
+  bool settle_if_poison(const std::string& name, const Spool::Attempts& attempts,
+                        const JobTimes& times);
+  /// Starts the attempt folder and records the claim as in flight.
+  Claim begin_claim(const std::string& name, int attempt, const JobTimes& times, bool suspect);
   void settle_without_running(const std::string& name, const JobFailure& failure, int attempt,
                               const JobTimes& times);
   void commit_terminal(const std::string& name, const JobRun& run);
@@ -135,7 +153,6 @@ class Scheduler {
   void erase_in_flight(const std::string& name);
   void record_stage(std::string_view stage, double ms);
   [[nodiscard]] nlohmann::json in_flight_json() const;
-  [[nodiscard]] std::string metrics_text(const nlohmann::json& counts, bool disk_low) const;
 
   FileSystem& fs_;
   const Clock& clock_;
@@ -165,6 +182,7 @@ class Scheduler {
   std::atomic<bool> spool_ok_{true};
   std::map<std::string, std::vector<std::string>> reserved_;  // job -> its outputs/ records
   std::atomic<bool> inbox_recreated_{false};  // after a spool failure, claiming waits a backoff
+  // Per pipeline stage: total milliseconds and runs (status_writer.h's StageTotals).
   std::map<std::string, std::pair<double, std::size_t>, std::less<>> stage_totals_;
 };
 
