@@ -178,6 +178,64 @@ void remove_outputs(FileSystem& fs, const ServiceConfig& config,
   }
 }
 
+/// The job file's bytes; a file that is no job (binary, too big) or changed while being read is
+/// a job failure.
+std::string read_job_file(FileSystem& fs, const ServiceConfig& config,
+                          const std::string& job_path) {
+  try {
+    return fs.read(job_path, config.job.json.max_bytes);
+  } catch (const Error& e) {
+    if (e.code() == ErrorCode::InvalidInput) throw JobError(FailureKind::NotAJob, e.what());
+    if (e.code() == ErrorCode::Temporary) throw JobError(FailureKind::InputChanged, e.what());
+    throw;
+  }
+}
+
+/// The input mesh's bytes, read beneath the input root; `identity` receives the file's.
+std::string read_input_mesh(FileSystem& fs, const ServiceConfig& config, const JobSpec& job,
+                            const std::string& file_name, FileIdentity& identity) {
+  try {
+    return fs.read_beneath(config.input_root, job.input_mesh, config.max_input_bytes, &identity);
+  } catch (const BeneathError& e) {
+    throw beneath_failure(e, file_name + ": input.mesh", job.input_mesh, "input root", false);
+  } catch (const Error& e) {
+    if (e.code() == ErrorCode::InvalidInput)
+      throw JobError(FailureKind::BadMesh, file_name + ": input.mesh: " + e.what());
+    if (e.code() == ErrorCode::Temporary)  // FileSystem::read: changed while being read
+      throw JobError(FailureKind::InputChanged, file_name + ": input.mesh: " + e.what());
+    throw;
+  }
+}
+
+nlohmann::json output_json(const char* role, const std::string& path, std::string_view bytes) {
+  return {{"role", role}, {"path", path}, {"bytes", bytes.size()}, {"sha256", sha256_hex(bytes)}};
+}
+
+/// Writes the samples (and the remesh, when asked for) beneath the output root, appending each
+/// path to `written` once it is in place; returns the result's "outputs".
+nlohmann::json write_job_outputs(FileSystem& fs, const ServiceConfig& config, const JobSpec& job,
+                                 const std::string& file_name, const PipelineResult& sampled,
+                                 std::vector<std::string>& written) {
+  nlohmann::json outputs = nlohmann::json::array();
+  const PlyEncoding encoding = job.ascii ? PlyEncoding::Ascii : PlyEncoding::BinaryLittleEndian;
+  const std::string ply = samples_ply_bytes(sampled.samples, encoding);
+  {
+    const CrashPointsInWrite crash_in_write("mid_output", "", file_name);
+    write_output(fs, config, job.samples_out, file_name + ": outputs.samples", ply);
+    written.push_back(job.samples_out);
+  }
+  crash_point("after_output_rename", file_name);
+  outputs.push_back(output_json("samples", job.samples_out, ply));
+  if (sampled.remesh) {
+    const std::string mesh =
+        mesh_file_bytes(job.mesh_out, *sampled.remesh, &sampled.remesh_vertices, encoding);
+    write_output(fs, config, job.mesh_out, file_name + ": outputs.mesh", mesh);
+    written.push_back(job.mesh_out);
+    outputs.push_back(output_json("mesh", job.mesh_out, mesh));
+  }
+  return outputs;
+}
+
 }  // namespace
 
 std::string json_text(const nlohmann::json& value) {
@@ -278,15 +336,7 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
   std::vector<std::string> written;  // outputs already renamed into place
 
   try {
-    std::string bytes;
-    try {
-      bytes = fs.read(job_path, config.job.json.max_bytes);
-    } catch (const Error& e) {
-      if (e.code() == ErrorCode::InvalidInput) throw JobError(FailureKind::NotAJob, e.what());
-      if (e.code() == ErrorCode::Temporary) throw JobError(FailureKind::InputChanged, e.what());
-      throw;
-    }
-    const JobSpec job = parse_job(bytes, file_name, config.job);
+    const JobSpec job = parse_job(read_job_file(fs, config, job_path), file_name, config.job);
     run.job_id = job.job_id;
     timings["parse"] = clock.lap();
 
@@ -302,20 +352,8 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
       timings[std::string(stage)] = ms;
       if (context.on_stage) context.on_stage(stage, ms);
     };
-    std::string mesh_bytes;
     FileIdentity input_identity;
-    try {
-      mesh_bytes = fs.read_beneath(config.input_root, job.input_mesh, config.max_input_bytes,
-                                   &input_identity);
-    } catch (const BeneathError& e) {
-      throw beneath_failure(e, file_name + ": input.mesh", job.input_mesh, "input root", false);
-    } catch (const Error& e) {
-      if (e.code() == ErrorCode::InvalidInput)
-        throw JobError(FailureKind::BadMesh, file_name + ": input.mesh: " + e.what());
-      if (e.code() == ErrorCode::Temporary)  // FileSystem::read: changed while being read
-        throw JobError(FailureKind::InputChanged, file_name + ": input.mesh: " + e.what());
-      throw;
-    }
+    std::string mesh_bytes = read_input_mesh(fs, config, job, file_name, input_identity);
     check_outputs(fs, config, job, file_name, input_identity);
     if (context.reserve_outputs) context.reserve_outputs(file_name, output_paths(job));
     Stopwatch load_clock;
@@ -327,28 +365,7 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
     run.run_ms = clock.lap();
     timings["run"] = run.run_ms;
 
-    const PlyEncoding encoding = job.ascii ? PlyEncoding::Ascii : PlyEncoding::BinaryLittleEndian;
-    const std::string ply = samples_ply_bytes(sampled.samples, encoding);
-    {
-      const CrashPointsInWrite crash_in_write("mid_output", "", file_name);
-      write_output(fs, config, job.samples_out, file_name + ": outputs.samples", ply);
-      written.push_back(job.samples_out);
-    }
-    crash_point("after_output_rename", file_name);
-    outputs.push_back({{"role", "samples"},
-                       {"path", job.samples_out},
-                       {"bytes", ply.size()},
-                       {"sha256", sha256_hex(ply)}});
-    if (sampled.remesh) {
-      const std::string mesh =
-          mesh_file_bytes(job.mesh_out, *sampled.remesh, &sampled.remesh_vertices, encoding);
-      write_output(fs, config, job.mesh_out, file_name + ": outputs.mesh", mesh);
-      written.push_back(job.mesh_out);
-      outputs.push_back({{"role", "mesh"},
-                         {"path", job.mesh_out},
-                         {"bytes", mesh.size()},
-                         {"sha256", sha256_hex(mesh)}});
-    }
+    outputs = write_job_outputs(fs, config, job, file_name, sampled, written);
     sampled.report.timings.write = clock.lap();
     timings["write"] = sampled.report.timings.write;
     timings["commit"] = sampled.report.timings.write;

@@ -118,8 +118,8 @@ class Scheduler {
   /// Another live instance (its lock is held) has claimed the same name.
   [[nodiscard]] bool running_elsewhere(const std::string& name);
   /// Settles a claimed entry that is not a regular file or has no job name; true if it did.
-  bool settle_if_not_a_job(const std::string& inbox_name, const std::string& name,
-                           EntryKind kind, const JobTimes& times);
+  bool settle_if_not_a_job(const std::string& inbox_name, const std::string& name, EntryKind kind,
+                           const JobTimes& times);
   /// Settles as poison a job whose crashed attempts reached max_attempts; true if it did.
   bool settle_if_poison(const std::string& name, const Spool::Attempts& attempts,
                         const JobTimes& times);
