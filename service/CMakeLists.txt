@@ -8,6 +8,8 @@ set(BLUENOISE_SERVICE_SOURCES
   src/job.cpp
   src/config.cpp
   src/file_system.cpp
+  src/posix_file_ops.cpp
+  src/posix_file_system.cpp
   src/clock.cpp
   src/sha256.cpp
   src/crash_point.cpp
@@ -16,6 +18,7 @@ set(BLUENOISE_SERVICE_SOURCES
   src/job_runner.cpp
   src/scheduler.cpp
   src/status_writer.cpp
+  src/serve_loop.cpp
   src/server.cpp
   src/run_one.cpp
   src/analyze_command.cpp

@@ -1,14 +1,21 @@
 // SPDX-License-Identifier: MIT
 // The job life cycle on an in-memory file system with a manual clock: discovery, claims,
-// commits, failures, deferral and backoff, poison, crash recovery, heartbeat. No sleeping, no
-// threads; the real server and files are covered by test_service.
+// commits, failures, deferral and backoff, poison, crash recovery, heartbeat. No sleeping, and
+// no threads but the serve loop's workers (driven by a scripted event source); the real server
+// and files are covered by test_service.
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
 
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <mutex>
 #include <sstream>
 
 #include "bluenoise/service/scheduler.h"
+#include "bluenoise/service/serve_loop.h"
 #include "bluenoise/service/sha256.h"
 #include "bluenoise/shapes.h"
 #include "memory_file_system.h"
@@ -698,6 +705,91 @@ TEST_F(SchedulerTest, AFailedJobLeavesNoOutputsAndListsNone) {
   EXPECT_NE(r["status"], "succeeded");
   EXPECT_EQ(r["outputs"].size(), 0u) << r.dump();
   EXPECT_EQ(fs.kind("out/m/samples.ply"), EntryKind::Missing);
+}
+
+/// A scripted EventSource for run_serve_loop(): each wait() runs the next step of the script and
+/// returns its events; once the script is done, a wait() returns nothing, after a wake() or a
+/// short real-time pause.
+class ScriptedEvents final : public EventSource {
+ public:
+  std::deque<std::function<LoopEvents()>> script;
+
+  [[nodiscard]] bool watching() const override { return true; }
+  bool rewatch() override { return true; }
+  LoopEvents wait(double /*timeout_s*/) override {
+    if (!script.empty()) {
+      const std::function<LoopEvents()> step = std::move(script.front());
+      script.pop_front();
+      return step();
+    }
+    std::unique_lock lock(mutex_);
+    woken_cv_.wait_for(lock, std::chrono::milliseconds(50), [&] { return woken_; });
+    woken_ = false;
+    return {};
+  }
+  void wake() override {
+    std::scoped_lock lock(mutex_);
+    woken_ = true;
+    woken_cv_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable woken_cv_;
+  bool woken_ = false;
+};
+
+TEST_F(SchedulerTest, ServeLoopClaimsANewEntryAndAStopDrainsItWithoutClaimingMore) {
+  config.max_concurrent_jobs = 1;
+  config.threads = 1;
+  auto s = make_scheduler("one");
+  s->start();
+  ScriptedEvents events;
+  events.script.emplace_back([&] {
+    submit("late.json", job_json("late"));  // after start's scan: only the event announces it
+    LoopEvents e;
+    e.names = {"late.json"};
+    return e;
+  });
+  events.script.emplace_back([&] {
+    submit("after.json", job_json("after"));
+    LoopEvents e;
+    e.names = {"after.json"};
+    e.stop = "SIGTERM";
+    return e;
+  });
+  run_serve_loop(
+      {.scheduler = *s, .events = events, .clock = clock, .fs = fs, .config = config, .log = log});
+  EXPECT_TRUE(events.script.empty());
+  EXPECT_EQ(states_of("late.json"), std::vector<std::string>{"done"});
+  EXPECT_EQ(result("late.json")["status"], "succeeded");
+  EXPECT_EQ(states_of("after.json"), std::vector<std::string>{"inbox"})
+      << "noticed with the stop: a draining loop claims nothing";
+  EXPECT_EQ(s->counters().succeeded, 1u);
+  EXPECT_NE(log_lines.str().find("\"event\":\"draining\""), std::string::npos) << log_lines.str();
+}
+
+TEST_F(SchedulerTest, ServeLoopRescansTheInboxWhenEventsWereLost) {
+  auto s = make_scheduler("one");
+  s->start();
+  ScriptedEvents events;
+  events.script.emplace_back([&] {
+    submit("missed.json", job_json("missed"));
+    LoopEvents e;
+    e.overflow = true;  // no name: only a rescan finds it
+    return e;
+  });
+  events.script.emplace_back([] { return LoopEvents{}; });
+  events.script.emplace_back([&] {
+    // Claimed by now (a pending job is claimed before the next wait); let it finish first.
+    LoopEvents e;
+    e.stop = "SIGINT";
+    return e;
+  });
+  run_serve_loop(
+      {.scheduler = *s, .events = events, .clock = clock, .fs = fs, .config = config, .log = log});
+  EXPECT_EQ(states_of("missed.json"), std::vector<std::string>{"done"});
+  EXPECT_NE(log_lines.str().find("inotify_overflow"), std::string::npos) << log_lines.str();
 }
 
 }  // namespace

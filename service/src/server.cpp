@@ -2,9 +2,6 @@
 #include "bluenoise/service/server.h"
 
 #include <malloc.h>
-#include <oneapi/tbb/global_control.h>
-#include <oneapi/tbb/task_arena.h>
-#include <oneapi/tbb/task_group.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/eventfd.h>
@@ -13,14 +10,11 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <limits>
-#include <map>
 #include <memory>
-#include <mutex>
 #include <sstream>
 #include <vector>
 
@@ -28,57 +22,97 @@
 #include "bluenoise/service/event_log.h"
 #include "bluenoise/service/job.h"
 #include "bluenoise/service/scheduler.h"
+#include "bluenoise/service/serve_loop.h"
 #include "bluenoise/unique_fd.h"
 
 namespace bluenoise::service {
 namespace {
 
-enum class StopReason : int { None = 0, Timeout = 1, Drain = 2 };
-
-/// One running job as the loop sees it.
-struct Running {
-  Claim claim;
-  double deadline = 0.0;
-  double timeout_s = 0.0;
-  std::atomic<bool> cancel{false};
-  std::atomic<int> reason{0};
-};
-
-/// The job's timeout from its file, read cheaply before it runs (the runner validates fully).
-double job_timeout(FileSystem& fs, const std::string& path, const ServiceConfig& config) {
-  try {
-    const JobSpec job = parse_job(fs.read(path, config.job.json.max_bytes),
-                                  path.substr(path.rfind('/') + 1), config.job);
-    return job.timeout_s;
-  } catch (const std::exception&) {
-    return config.job.default_timeout_s;  // the runner will report what is wrong
-  }
+/// SIGTERM and SIGINT, blocked in the calling thread (and so in every thread it starts later):
+/// they are taken through a signalfd instead, and wait there until the loop reads them.
+sigset_t block_stop_signals() {
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  return signals;
 }
 
-void drain_eventfd(int fd) {
-  std::uint64_t value = 0;
-  while (read(fd, &value, sizeof value) == sizeof value) {
-  }
-}
-
-/// Reads pending inotify events; returns false on queue overflow (a rescan is needed).
-/// Sets `watch_lost` when the inbox itself was deleted or moved away (the watch is gone).
-bool read_inotify(int fd, Scheduler& scheduler, bool& watch_lost) {
-  alignas(inotify_event) char buffer[64 * 1024];
-  bool complete = true;
-  for (;;) {
-    const ssize_t n = read(fd, buffer, sizeof buffer);
-    if (n <= 0) break;
-    for (ssize_t offset = 0; offset < n;) {
-      const auto* event = reinterpret_cast<const inotify_event*>(buffer + offset);
-      if (event->mask & IN_Q_OVERFLOW) complete = false;
-      if (event->mask & (IN_IGNORED | IN_DELETE_SELF | IN_MOVE_SELF)) watch_lost = true;
-      if (event->len > 0) scheduler.notice(event->name);
-      offset += static_cast<ssize_t>(sizeof(inotify_event) + event->len);
+/// The server's events: the stop signals through a signalfd, finished jobs through an eventfd,
+/// inbox entries through inotify (when available and wanted).
+class PosixEventSource final : public EventSource {
+ public:
+  PosixEventSource(const sigset_t& signals, const std::string& inbox, bool use_inotify,
+                   EventLog& log)
+      : inbox_(inbox) {
+    signal_fd_.reset(signalfd(-1, &signals, SFD_NONBLOCK | SFD_CLOEXEC));
+    done_fd_.reset(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
+    if (use_inotify) {
+      inotify_fd_.reset(inotify_init1(IN_NONBLOCK | IN_CLOEXEC));
+      if (inotify_fd_.get() < 0 || !rewatch()) {
+        log.warn("inotify_unavailable", {{"message", "falling back to polling"}});
+        inotify_fd_.reset();
+      }
     }
   }
-  return complete;
-}
+
+  [[nodiscard]] bool watching() const override { return inotify_fd_.get() >= 0; }
+
+  bool rewatch() override {
+    if (inotify_add_watch(inotify_fd_.get(), inbox_.c_str(),
+                          IN_MOVED_TO | IN_CLOSE_WRITE | IN_DELETE_SELF | IN_MOVE_SELF) >= 0)
+      return true;
+    inotify_fd_.reset();
+    return false;
+  }
+
+  LoopEvents wait(double timeout_s) override {
+    pollfd fds[3] = {
+        {signal_fd_.get(), POLLIN, 0}, {done_fd_.get(), POLLIN, 0}, {inotify_fd_.get(), POLLIN, 0}};
+    poll(fds, watching() ? 3 : 2, static_cast<int>(timeout_s * 1e3));
+    LoopEvents events;
+    if (fds[0].revents & POLLIN) {
+      signalfd_siginfo info{};
+      while (read(signal_fd_.get(), &info, sizeof info) == sizeof info)
+        if (!events.stop) events.stop = strsignal(static_cast<int>(info.ssi_signo));
+    }
+    if (fds[1].revents & POLLIN) drain_eventfd(done_fd_.get());
+    if (watching() && (fds[2].revents & POLLIN)) read_inotify(events);
+    return events;
+  }
+
+  void wake() override {
+    const std::uint64_t one = 1;
+    [[maybe_unused]] const ssize_t w = write(done_fd_.get(), &one, sizeof one);
+  }
+
+ private:
+  static void drain_eventfd(int fd) {
+    std::uint64_t value = 0;
+    while (read(fd, &value, sizeof value) == sizeof value) {
+    }
+  }
+
+  /// Reads pending inotify events: the names, a queue overflow, the loss of the inbox itself.
+  void read_inotify(LoopEvents& events) {
+    alignas(inotify_event) char buffer[64 * 1024];
+    for (;;) {
+      const ssize_t n = read(inotify_fd_.get(), buffer, sizeof buffer);
+      if (n <= 0) break;
+      for (ssize_t offset = 0; offset < n;) {
+        const auto* event = reinterpret_cast<const inotify_event*>(buffer + offset);
+        if (event->mask & IN_Q_OVERFLOW) events.overflow = true;
+        if (event->mask & (IN_IGNORED | IN_DELETE_SELF | IN_MOVE_SELF)) events.watch_lost = true;
+        if (event->len > 0) events.names.emplace_back(event->name);
+        offset += static_cast<ssize_t>(sizeof(inotify_event) + event->len);
+      }
+    }
+  }
+
+  std::string inbox_;
+  unique_fd signal_fd_, done_fd_, inotify_fd_;
+};
 
 // Jobs run on TBB worker threads, whose glibc malloc arenas hand freed memory straight back to
 // the kernel: every job then page-faults its meshes in again, which made the sampling stages of
@@ -103,15 +137,8 @@ int serve(const ServeOptions& options) {
     return static_cast<int>(ErrorCode::Usage);
   }
 
-  // SIGTERM/SIGINT are taken through a signalfd; block them before any thread starts.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  const unique_fd signal_fd(signalfd(-1, &signals, SFD_NONBLOCK | SFD_CLOEXEC));
-  const unique_fd done_fd(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
-
+  // Before any thread starts, and before the start-up work a stop request may arrive during.
+  const sigset_t signals = block_stop_signals();
   keep_freed_memory();
   PosixFileSystem fs;
   SystemClock clock;
@@ -124,160 +151,19 @@ int serve(const ServeOptions& options) {
                                         : static_cast<int>(ErrorCode::CannotCreateOutput);
   }
 
-  unique_fd inotify_fd;
-  const auto watch_inbox = [&] {
-    return inotify_add_watch(inotify_fd.get(), scheduler.spool().inbox().c_str(),
-                             IN_MOVED_TO | IN_CLOSE_WRITE | IN_DELETE_SELF | IN_MOVE_SELF) >= 0;
-  };
-  if (!options.poll) {
-    inotify_fd = unique_fd(inotify_init1(IN_NONBLOCK | IN_CLOEXEC));
-    if (inotify_fd.get() < 0 || !watch_inbox()) {
-      log.warn("inotify_unavailable", {{"message", "falling back to polling"}});
-      inotify_fd = unique_fd();
-    }
-  }
-  // Without inotify, discovery is the rescan timer, at least once a second.
-  const double wake_interval =
-      inotify_fd.get() < 0 ? std::min(config.rescan_interval_s, 1.0) : config.rescan_interval_s;
-
-  const std::size_t capacity = effective_concurrency(config);
-  // Jobs are submitted from this thread, which does not take part: every arena slot goes to a
-  // worker, and the global pool must have that many workers.
-  const int threads = effective_threads(config);
-  const tbb::global_control workers(tbb::global_control::max_allowed_parallelism,
-                                    static_cast<std::size_t>(threads) + 1);
-  tbb::task_arena arena(threads, 0);
-  tbb::task_group group;
-  std::map<std::string, std::shared_ptr<Running>> running;
-  std::mutex finished_mutex;
-  std::vector<std::string> finished;
-  bool draining = false;
-  bool drain_cancelled = false;
-  double next_poll = 0.0;
-  bool trimmed = true;  // whether the memory of the last jobs went back since the last one ran
-  double drain_deadline = 0.0;
-
+  PosixEventSource events(signals, scheduler.spool().inbox(), !options.poll, log);
   log.info("serving", {{"spool", options.spool},
                        {"instance", scheduler.instance()},
-                       {"max_concurrent_jobs", capacity},
+                       {"max_concurrent_jobs", effective_concurrency(config)},
                        {"threads", effective_threads(config)},
-                       {"discovery", inotify_fd.get() < 0 ? "poll" : "inotify"}});
+                       {"discovery", events.watching() ? "inotify" : "poll"}});
   scheduler.write_status("running");
-
-  for (;;) {
-    double now = clock.now();
-    if (!draining && running.size() < capacity) {
-      for (Claim& c : scheduler.claim(capacity - running.size())) {
-        auto job = std::make_shared<Running>();
-        job->timeout_s =
-            job_timeout(fs, join(scheduler.spool().claimed(scheduler.instance()), c.name), config);
-        job->deadline = now + job->timeout_s;
-        job->claim = std::move(c);
-        running[job->claim.name] = job;
-        arena.execute([&, job] {
-          group.run([&, job] {
-            tbb::this_task_arena::isolate([&] {
-              try {
-                JobRun run = scheduler.run(job->claim, CancelFlag{&job->cancel});
-                if (!run.cancelled) {
-                  scheduler.complete(job->claim, run);
-                } else if (job->reason.load() == static_cast<int>(StopReason::Timeout)) {
-                  scheduler.complete(job->claim, scheduler.timed_out(job->claim, job->timeout_s));
-                } else {
-                  scheduler.release(job->claim);
-                }
-              } catch (const std::exception& e) {
-                // Not expected (run and complete handle their errors); the job stays claimed
-                // and is recovered at the next start, but the slot must not leak.
-                log.error("job_task_failed", {{"job", job->claim.name}, {"message", e.what()}});
-              }
-            });
-            {
-              std::scoped_lock lock(finished_mutex);
-              finished.push_back(job->claim.name);
-            }
-            const std::uint64_t one = 1;
-            [[maybe_unused]] const ssize_t w = write(done_fd.get(), &one, sizeof one);
-          });
-        });
-      }
-    }
-    if (draining && running.empty()) break;
-    const bool idle = running.empty() && !scheduler.has_pending();
-    if (idle && !trimmed) malloc_trim(0);
-    trimmed = idle;
-
-    // Sleep until a signal, an inotify event, a finished job or the next timer.
-    double wake = std::min(scheduler.next_timer(), now + wake_interval);
-    for (const auto& [name, job] : running) wake = std::min(wake, job->deadline);
-    if (draining) wake = std::min(wake, drain_deadline);
-    if (!draining && scheduler.has_pending() && running.size() < capacity) wake = now;
-    const int timeout_ms = static_cast<int>(std::clamp((wake - now) * 1e3, 0.0, 60'000.0));
-    pollfd fds[3] = {
-        {signal_fd.get(), POLLIN, 0}, {done_fd.get(), POLLIN, 0}, {inotify_fd.get(), POLLIN, 0}};
-    poll(fds, inotify_fd.get() < 0 ? 2 : 3, timeout_ms);
-    now = clock.now();
-
-    if (fds[0].revents & POLLIN) {
-      signalfd_siginfo info{};
-      while (read(signal_fd.get(), &info, sizeof info) == sizeof info) {
-        if (!draining) {
-          draining = true;
-          drain_deadline = now + config.drain_timeout_s;
-          log.info("draining", {{"signal", strsignal(static_cast<int>(info.ssi_signo))},
-                                {"in_flight", running.size()},
-                                {"drain_timeout_s", config.drain_timeout_s}});
-          scheduler.write_status("draining");
-        }
-      }
-    }
-    if (fds[1].revents & POLLIN) {
-      drain_eventfd(done_fd.get());
-      std::scoped_lock lock(finished_mutex);
-      for (const std::string& name : finished) running.erase(name);
-      finished.clear();
-    }
-    bool watch_lost = false;
-    if (inotify_fd.get() >= 0 && (fds[2].revents & POLLIN) &&
-        !read_inotify(inotify_fd.get(), scheduler, watch_lost)) {
-      log.info("inotify_overflow", {{"action", "rescan"}});
-      scheduler.rescan();
-    }
-    if (watch_lost) scheduler.repair_layout();  // the inbox was deleted: recreate it now
-    if (scheduler.take_inbox_recreated() && inotify_fd.get() >= 0) {
-      // A recreated inbox is a new directory: the old watch died with the old one.
-      if (watch_inbox()) {
-        log.info("inotify_rearmed", {{"path", scheduler.spool().inbox()}});
-      } else {
-        log.warn("inotify_unavailable", {{"message", "falling back to polling"}});
-        inotify_fd = unique_fd();
-      }
-      scheduler.rescan();
-    }
-    for (const auto& [name, job] : running) {
-      if (now >= job->deadline && !job->cancel.load()) {
-        job->reason = static_cast<int>(StopReason::Timeout);
-        job->cancel = true;
-      }
-    }
-    if (draining && now >= drain_deadline && !drain_cancelled) {
-      drain_cancelled = true;
-      for (const auto& [name, job] : running) {
-        if (!job->cancel.load()) {
-          job->reason = static_cast<int>(StopReason::Drain);
-          job->cancel = true;
-        }
-      }
-    }
-    // Without inotify the inbox is rescanned at every wake-up (at least once a second), not
-    // only every rescan_interval_s.
-    if (inotify_fd.get() < 0 && !draining && now >= next_poll) {
-      scheduler.rescan();
-      next_poll = now + wake_interval;
-    }
-    scheduler.maintain(draining ? "draining" : "running");
-  }
-  arena.execute([&] { group.wait(); });
+  run_serve_loop({.scheduler = scheduler,
+                  .events = events,
+                  .clock = clock,
+                  .fs = fs,
+                  .config = config,
+                  .log = log});
   scheduler.stop();
   const SchedulerCounters c = scheduler.counters();
   log.info("stopped", {{"succeeded", c.succeeded},
