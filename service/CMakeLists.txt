@@ -17,6 +17,7 @@ set(BLUENOISE_SERVICE_SOURCES
   src/spool.cpp
   src/job_runner.cpp
   src/scheduler.cpp
+  src/scheduler_claim.cpp
   src/status_writer.cpp
   src/serve_loop.cpp
   src/server.cpp

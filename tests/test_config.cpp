@@ -110,25 +110,9 @@ TEST(Config, ServiceJsonHoldsExactlyTheDefaults) {
   const json doc = json::parse(text);
   std::set<std::string> keys;
   for (const auto& [key, value] : doc.items()) keys.insert(key);
-  const std::set<std::string> expected = {"$schema",
-                                          "input_root",
-                                          "output_root",
-                                          "max_concurrent_jobs",
-                                          "threads",
-                                          "rescan_interval_s",
-                                          "drain_timeout_s",
-                                          "max_attempts",
-                                          "min_free_bytes",
-                                          "log_format",
-                                          "log_level",
-                                          "heartbeat_interval_s",
-                                          "stale_check_interval_s",
-                                          "backoff_initial_s",
-                                          "backoff_max_s",
-                                          "max_input_bytes",
-                                          "job",
-                                          "metrics_file",
-                                          "instance_id"};
+  std::set<std::string> expected(config_keys().begin(), config_keys().end());
+  // Left out of the example: its default (0) means half of the machine's memory.
+  expected.erase("max_memory_bytes");
   EXPECT_EQ(keys, expected);
   EXPECT_EQ(doc.at("job").size(), 5u);
 }

@@ -63,30 +63,35 @@ void apply_job_limits(const ObjectReader& reader, JobLimits& job) {
 
 }  // namespace
 
+std::span<const std::string_view> config_keys() {
+  static constexpr std::string_view kKeys[] = {"$schema",
+                                               "input_root",
+                                               "output_root",
+                                               "max_concurrent_jobs",
+                                               "threads",
+                                               "rescan_interval_s",
+                                               "drain_timeout_s",
+                                               "max_attempts",
+                                               "min_free_bytes",
+                                               "log_format",
+                                               "log_level",
+                                               "heartbeat_interval_s",
+                                               "stale_check_interval_s",
+                                               "backoff_initial_s",
+                                               "backoff_max_s",
+                                               "max_input_bytes",
+                                               "max_memory_bytes",
+                                               "job",
+                                               "metrics_file",
+                                               "instance_id"};
+  return kKeys;
+}
+
 void apply_config_json(std::string_view text, std::string_view source, ServiceConfig& config) {
   const std::string name(source);
   const nlohmann::json doc = parse_strict_json(text, name, kConfigJsonLimits);
   const ObjectReader reader(doc, name, "");
-  reader.allow_only({"$schema",
-                     "input_root",
-                     "output_root",
-                     "max_concurrent_jobs",
-                     "threads",
-                     "rescan_interval_s",
-                     "drain_timeout_s",
-                     "max_attempts",
-                     "min_free_bytes",
-                     "log_format",
-                     "log_level",
-                     "heartbeat_interval_s",
-                     "stale_check_interval_s",
-                     "backoff_initial_s",
-                     "backoff_max_s",
-                     "max_input_bytes",
-                     "max_memory_bytes",
-                     "job",
-                     "metrics_file",
-                     "instance_id"});
+  reader.allow_only(config_keys());
   // Work on a copy: a file with one bad key changes nothing.
   ServiceConfig c = config;
   (void)reader.optional_string("$schema");  // for editors; must be a string, otherwise ignored

@@ -253,7 +253,7 @@ void ObjectReader::fail(std::string_view key, std::string_view complaint) const 
   throw JobError(FailureKind::BadJob, source_ + ": " + name + " " + std::string(complaint));
 }
 
-void ObjectReader::allow_only(std::initializer_list<std::string_view> allowed) const {
+void ObjectReader::allow_only(std::span<const std::string_view> allowed) const {
   for (const auto& [key, value] : object_.items()) {
     if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
     std::string list;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -36,6 +37,9 @@ struct ServiceConfig {
   std::string metrics_file;  ///< Prometheus textfile; "" = off
   std::string instance_id;   ///< "" = <host>-<pid>-<random>
 };
+
+/// The keys a configuration file may have: every setting, "$schema" and "job".
+[[nodiscard]] std::span<const std::string_view> config_keys();
 
 /// Applies a configuration JSON document (a complete or partial service.json) over `config`.
 /// Throws JobError(BadJob) naming `source` and the key for unknown keys or bad values.

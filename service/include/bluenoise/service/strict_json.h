@@ -9,6 +9,7 @@
 #include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -37,7 +38,10 @@ class ObjectReader {
   ObjectReader(const nlohmann::json& object, std::string source, std::string path);
 
   /// Throws if the object has a key not in `allowed`.
-  void allow_only(std::initializer_list<std::string_view> allowed) const;
+  void allow_only(std::span<const std::string_view> allowed) const;
+  void allow_only(std::initializer_list<std::string_view> allowed) const {
+    allow_only(std::span<const std::string_view>(allowed.begin(), allowed.size()));
+  }
   [[nodiscard]] bool has(std::string_view key) const;
 
   [[nodiscard]] std::string string(std::string_view key) const;  ///< required
