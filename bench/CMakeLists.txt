@@ -2,7 +2,7 @@
 # Benchmark programs (outside ctest). Peers (Open3D, MeshLab) are built by bench/peers scripts.
 
 add_executable(bluenoise-quality quality_main.cpp)
-target_link_libraries(bluenoise-quality PRIVATE bluenoise::core bluenoise::service
+target_link_libraries(bluenoise-quality PRIVATE bluenoise::core bluenoise::report_json
                       nlohmann_json::nlohmann_json CLI11::CLI11 bluenoise_flags)
 
 add_executable(bluenoise-subdivision-curve subdivision_curve.cpp)
@@ -23,7 +23,7 @@ target_link_libraries(bluenoise-direct PRIVATE bluenoise::core TBB::tbb nlohmann
 # timed against the sampling, and the remesh measures of any remesh (CGAL's); see
 # run_triangulation.sh.
 add_executable(bluenoise-remesh remesh_main.cpp)
-target_link_libraries(bluenoise-remesh PRIVATE bluenoise::core bluenoise::service TBB::tbb nlohmann_json::nlohmann_json
+target_link_libraries(bluenoise-remesh PRIVATE bluenoise::core bluenoise::service bluenoise::report_json TBB::tbb nlohmann_json::nlohmann_json
                       CLI11::CLI11 bluenoise_flags)
 
 # bluenoise-floor INPUT -n N: one full Dijkstra sweep over M_sub (binary heap vs bucket queue),

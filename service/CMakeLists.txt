@@ -1,7 +1,5 @@
 # SPDX-License-Identifier: MIT
 set(BLUENOISE_SERVICE_SOURCES
-  src/report_json.cpp
-  src/commands.cpp
   src/failure.cpp
   src/strict_json.cpp
   src/pipeline_options.cpp
@@ -22,18 +20,16 @@ set(BLUENOISE_SERVICE_SOURCES
   src/serve_loop.cpp
   src/server.cpp
   src/run_one.cpp
-  src/analyze_command.cpp
 )
 add_library(bluenoise_service ${BLUENOISE_SERVICE_SOURCES})
 add_library(bluenoise::service ALIAS bluenoise_service)
 target_include_directories(bluenoise_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-# spdlog and CLI11 are PUBLIC: event_log.h and analyze_command.h include them.
+# spdlog is PUBLIC: event_log.h includes it.
 target_link_libraries(bluenoise_service
-  PUBLIC bluenoise::core nlohmann_json::nlohmann_json spdlog::spdlog CLI11::CLI11
-  PRIVATE TBB::tbb fmt::fmt bluenoise_flags)
+  PUBLIC bluenoise::core nlohmann_json::nlohmann_json spdlog::spdlog
+  PRIVATE bluenoise::report_json TBB::tbb fmt::fmt bluenoise_flags)
 target_compile_definitions(bluenoise_service PRIVATE BLUENOISE_VERSION="${PROJECT_VERSION}"
                            $<$<BOOL:${BLUENOISE_CRASH_POINTS}>:BLUENOISE_CRASH_POINTS>)
 
-add_executable(bluenoise src/main.cpp)
-target_link_libraries(bluenoise PRIVATE bluenoise::service bluenoise_flags)
-install(TARGETS bluenoise)
+# The command line (the `bluenoise` executable) and the report JSON it shares with the service.
+add_subdirectory(cli)

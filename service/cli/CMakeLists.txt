@@ -1,0 +1,25 @@
+# SPDX-License-Identifier: MIT
+# The `bluenoise` command line, apart from the service library: the subcommands (sample,
+# generate, analyze; serve, run-one and healthcheck call into bluenoise_service) and the
+# executable.
+
+# A run's report as JSON: small on its own, so that whoever only prints reports (the service's
+# results, bench tools) needs neither the service nor the command line.
+add_library(bluenoise_report_json report_json.cpp)
+add_library(bluenoise::report_json ALIAS bluenoise_report_json)
+target_include_directories(bluenoise_report_json PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(bluenoise_report_json PUBLIC bluenoise::core nlohmann_json::nlohmann_json
+                      PRIVATE bluenoise_flags)
+
+# CLI11 and spdlog are PUBLIC: analyze_command.h includes them.
+add_library(bluenoise_cli commands.cpp analyze_command.cpp)
+add_library(bluenoise::cli ALIAS bluenoise_cli)
+target_include_directories(bluenoise_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(bluenoise_cli
+  PUBLIC bluenoise::service bluenoise::report_json CLI11::CLI11 spdlog::spdlog
+  PRIVATE TBB::tbb fmt::fmt bluenoise_flags)
+target_compile_definitions(bluenoise_cli PRIVATE BLUENOISE_VERSION="${PROJECT_VERSION}")
+
+add_executable(bluenoise main.cpp)
+target_link_libraries(bluenoise PRIVATE bluenoise::cli bluenoise_flags)
+install(TARGETS bluenoise)
