@@ -14,6 +14,7 @@ set(BLUENOISE_SERVICE_SOURCES
   src/event_log.cpp
   src/spool.cpp
   src/job_runner.cpp
+  src/process_resources.cpp
   src/scheduler.cpp
   src/scheduler_claim.cpp
   src/status_writer.cpp

@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/pipeline.h"
 
-#include <sys/resource.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -259,7 +257,6 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
     result.remesh = std::move(remesh.mesh);
   }
   result.samples = std::move(sampled.samples);
-  report.peak_rss_bytes = peak_rss_bytes();
   return result;
 }
 
@@ -298,12 +295,6 @@ PipelineResult sample_file(const std::filesystem::path& input, const PipelineOpt
   const LoadedMesh loaded = read_mesh(input);
   const double load_ms = clock.lap();
   return sample_loaded(loaded, input.string(), load_ms, options);
-}
-
-std::size_t peak_rss_bytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<std::size_t>(usage.ru_maxrss) * 1024;
 }
 
 const char* to_string(Geodesic g) { return g == Geodesic::Dijkstra ? "dijkstra" : "fmm"; }

@@ -3,13 +3,14 @@
 # generate, analyze; serve, run-one and healthcheck call into bluenoise_service) and the
 # executable.
 
-# A run's report as JSON (with the analysis report, hence bluenoise::analysis): small on its own, so that whoever only prints reports (the service's
-# results, bench tools) needs neither the service nor the command line.
+# A run's report as JSON (it embeds the analysis measures, hence bluenoise::analysis): small on
+# its own, so that whoever only prints reports (the service's results, bench tools) needs neither
+# the service nor the command line.
 add_library(bluenoise_report_json report_json.cpp)
 add_library(bluenoise::report_json ALIAS bluenoise_report_json)
 target_include_directories(bluenoise_report_json PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(bluenoise_report_json PUBLIC bluenoise::core bluenoise::analysis nlohmann_json::nlohmann_json
-                      PRIVATE bluenoise_flags)
+target_link_libraries(bluenoise_report_json
+  PUBLIC bluenoise::core bluenoise::analysis nlohmann_json::nlohmann_json PRIVATE bluenoise_flags)
 
 # CLI11 and spdlog are PUBLIC: analyze_command.h includes them.
 add_library(bluenoise_cli commands.cpp analyze_command.cpp)

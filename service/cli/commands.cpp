@@ -22,6 +22,7 @@
 #include "bluenoise/service/config.h"
 #include "bluenoise/service/job_runner.h"
 #include "bluenoise/service/pipeline_options.h"
+#include "bluenoise/service/process_resources.h"
 #include "bluenoise/service/report_json.h"
 #include "bluenoise/service/run_one.h"
 #include "bluenoise/service/server.h"
@@ -99,7 +100,8 @@ void write_text_file(const std::string& path, const std::string& text) {
 }
 
 int run_sample(const SampleArgs& args) {
-  const PipelineOptions options = service::pipeline_options(sampling_request(args));
+  PipelineOptions options = service::pipeline_options(sampling_request(args));
+  options.triangulation.on_progress = [](std::string_view line) { spdlog::info("{}", line); };
 
   std::optional<tbb::global_control> threads;
   if (args.threads > 0)

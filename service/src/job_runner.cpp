@@ -12,6 +12,7 @@
 #include "bluenoise/mesh_io.h"
 #include "bluenoise/pipeline.h"
 #include "bluenoise/service/crash_point.h"
+#include "bluenoise/service/process_resources.h"
 #include "bluenoise/service/event_log.h"
 #include "bluenoise/service/job.h"
 #include "bluenoise/service/report_json.h"

@@ -101,6 +101,8 @@ struct SamplingReport {
   std::size_t inserted = 0;
   double radius_scale = 1.0;
   StageTimings timings;
+  /// The process's peak resident set size: filled by the front ends (the CLI, the service's job
+  /// runner), which own the process; 0 from sample_mesh() itself.
   std::size_t peak_rss_bytes = 0;
   /// With options.triangulate: the remesh measured against the repaired input. Its
   /// measurement time is `remesh_measure_ms` (not part of timings.triangulate).
@@ -156,9 +158,6 @@ struct SamplingMeshes {
 /// InvalidInput, Usage, Io) with a message naming the file.
 [[nodiscard]] PipelineResult sample_file(const std::filesystem::path& input,
                                          const PipelineOptions& options);
-
-/// Peak resident set size of this process so far, in bytes.
-[[nodiscard]] std::size_t peak_rss_bytes();
 
 [[nodiscard]] const char* to_string(Geodesic g);
 [[nodiscard]] const char* to_string(CountMode c);

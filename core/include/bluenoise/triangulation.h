@@ -78,7 +78,9 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "bluenoise/classification.h"
@@ -125,6 +127,9 @@ struct TriangulationOptions {
   /// input). nullptr: M_sub itself. Must outlive the call.
   const TriangleMesh* relax_surface = nullptr;
   CancelFlag cancel{};
+  /// Called with one line of progress as the remesh works: the start, each round that adds
+  /// vertices (why and how many), each refinement of M_sub. Empty: silent.
+  std::function<void(std::string_view line)> on_progress;
 };
 
 /// What the triangulation had to do, for the report.

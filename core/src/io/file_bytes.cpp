@@ -12,28 +12,13 @@
 #include <utility>
 
 #include "bluenoise/errors.h"
+#include "bluenoise/unique_fd.h"
 
 namespace bluenoise::detail {
 
 namespace {
 
 std::string errno_text(int e) { return std::generic_category().message(e); }
-
-/// Closes a file descriptor on scope exit unless released.
-class FileDescriptor {
- public:
-  explicit FileDescriptor(int fd) : fd_(fd) {}
-  FileDescriptor(const FileDescriptor&) = delete;
-  FileDescriptor& operator=(const FileDescriptor&) = delete;
-  ~FileDescriptor() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  [[nodiscard]] int get() const { return fd_; }
-  int release() { return std::exchange(fd_, -1); }
-
- private:
-  int fd_;
-};
 
 ErrorCode write_error_code(int e) {
   return (e == ENOSPC || e == EDQUOT) ? ErrorCode::Temporary : ErrorCode::Io;
@@ -44,7 +29,7 @@ ErrorCode write_error_code(int e) {
 std::string read_whole_file(const std::filesystem::path& path) {
   const std::string name = path.string();
   // O_NONBLOCK: opening a FIFO must not hang; it is rejected below as not a regular file.
-  FileDescriptor fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK));
+  unique_fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK));
   if (fd.get() < 0) {
     const int e = errno;
     throw Error(ErrorCode::InputMissing, "cannot open '" + name + "': " + errno_text(e));
@@ -84,7 +69,7 @@ std::string read_whole_file(const std::filesystem::path& path) {
 
 void write_whole_file(const std::filesystem::path& path, std::string_view bytes) {
   const std::string name = path.string();
-  FileDescriptor fd(::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+  unique_fd fd(::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
   if (fd.get() < 0) {
     const int e = errno;
     throw Error((e == ENOSPC || e == EDQUOT) ? ErrorCode::Temporary : ErrorCode::CannotCreateOutput,
@@ -94,7 +79,7 @@ void write_whole_file(const std::filesystem::path& path, std::string_view bytes)
   struct stat st {};
   const bool regular = ::fstat(fd.get(), &st) == 0 && S_ISREG(st.st_mode);
   auto give_up = [&](int e) {
-    ::close(fd.release());
+    fd.reset();
     if (regular) ::unlink(path.c_str());
     throw Error(write_error_code(e), "cannot write '" + name + "': " + errno_text(e));
   };
@@ -107,8 +92,7 @@ void write_whole_file(const std::filesystem::path& path, std::string_view bytes)
     }
     done += static_cast<std::size_t>(n);
   }
-  if (::close(fd.release()) != 0) {
-    const int e = errno;
+  if (const int e = fd.close_checked(); e != 0) {
     if (regular) ::unlink(path.c_str());
     throw Error(write_error_code(e), "cannot write '" + name + "': " + errno_text(e));
   }

@@ -105,6 +105,10 @@ std::vector<Index> vertices_for_bad_cells(const Context& c, const std::vector<In
   return farthest_in_cells(cells, label, dist, samples);
 }
 
+void progress(const TriangulationOptions& options, const std::string& line) {
+  if (options.on_progress) options.on_progress(line);
+}
+
 /// One round on the current samples: label, dual, repairs, flips, checks. True when
 /// attempt.result.mesh meets every check; otherwise attempt.failure says why and `extra`
 /// receives the vertices to add (none when c.add_vertices is off).
@@ -197,6 +201,9 @@ Attempt triangulate_once(const TriangleMesh& sub, const VertexAdjacency& adjacen
       return attempt;
     for (Index v : extra) add_vertex(v, samples, is_sample);
     ++r.stats.insertion_rounds;
+    progress(options, "remesh round " + std::to_string(round + 1) + ": " + attempt.failure +
+                          "; " + std::to_string(extra.size()) + " vertices added (" +
+                          std::to_string(samples.size() - user_samples) + " in all)");
   }
   relax_if_asked(sub, samples, feature_vertex, attempt.reference, options, r, dual.feature_edges);
   r.stats.feature_edges += count_feature_edges(r.mesh, dual.feature_edges);
@@ -232,6 +239,8 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
   std::vector<std::uint8_t> feature_vertex(n);
   for (std::size_t v = 0; v < n; ++v)
     feature_vertex[v] = classification.classes[v] != VertexClass::Smooth;
+  remesh::progress(options, "remesh: the dual of " + std::to_string(samples.size()) + " samples on " +
+                        std::to_string(n) + " M_sub vertices");
   std::vector<Index> vertices = samples;  // the samples, then the vertices the remesh adds
   const std::size_t max_added = std::max<std::size_t>(kMinAddedVertices, samples.size() / 2);
   Attempt attempt = triangulate_once(sub, adjacency, vertices, is_sample, feature_vertex, options,
@@ -242,6 +251,8 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
   int level = 0;
   while (!attempt.failure.empty() && level < options.max_refinements) {
     const TriangleMesh& source = level == 0 ? sub : finer;
+    remesh::progress(options, "remesh: " + attempt.failure + "; refining M_sub 1-to-4 (" +
+                                  std::to_string(source.positions.size()) + " vertices)");
     SubdividedMesh refined =
         subdivide_midpoint(source, {.mode = SubdivisionMode::Uniform,
                                     .levels = 1,
