@@ -201,8 +201,8 @@ Attempt triangulate_once(const TriangleMesh& sub, const VertexAdjacency& adjacen
       return attempt;
     for (Index v : extra) add_vertex(v, samples, is_sample);
     ++r.stats.insertion_rounds;
-    progress(options, "remesh round " + std::to_string(round + 1) + ": " + attempt.failure +
-                          "; " + std::to_string(extra.size()) + " vertices added (" +
+    progress(options, "remesh round " + std::to_string(round + 1) + ": " + attempt.failure + "; " +
+                          std::to_string(extra.size()) + " vertices added (" +
                           std::to_string(samples.size() - user_samples) + " in all)");
   }
   relax_if_asked(sub, samples, feature_vertex, attempt.reference, options, r, dual.feature_edges);
@@ -239,8 +239,8 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
   std::vector<std::uint8_t> feature_vertex(n);
   for (std::size_t v = 0; v < n; ++v)
     feature_vertex[v] = classification.classes[v] != VertexClass::Smooth;
-  remesh::progress(options, "remesh: the dual of " + std::to_string(samples.size()) + " samples on " +
-                        std::to_string(n) + " M_sub vertices");
+  remesh::progress(options, "remesh: the dual of " + std::to_string(samples.size()) +
+                                " samples on " + std::to_string(n) + " M_sub vertices");
   std::vector<Index> vertices = samples;  // the samples, then the vertices the remesh adds
   const std::size_t max_added = std::max<std::size_t>(kMinAddedVertices, samples.size() / 2);
   Attempt attempt = triangulate_once(sub, adjacency, vertices, is_sample, feature_vertex, options,
