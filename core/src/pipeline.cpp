@@ -170,6 +170,39 @@ SamplingMeshes build_meshes(const TriangleMesh& mesh, const PipelineOptions& opt
   return out;
 }
 
+/// The sampling stage's figures in the report.
+void record_sampling(const CountedSampling& sampled, SamplingReport& report) {
+  report.first_pass_samples = sampled.first_pass_samples;
+  report.r_min = sampled.r_min;
+  report.sample_classes = sampled.counts;
+  report.samples = sampled.samples.size();
+  report.trials = sampled.trials;
+  report.passes = sampled.passes;
+  report.inserted = sampled.inserted;
+  report.radius_scale = sampled.radius_scale;
+}
+
+/// The remesh of the samples on M_sub, measured against the input; into result and its report.
+void remesh_stage(const TriangleMesh& input, const TriangleMesh& sub,
+                  const VertexAdjacency& adjacency, const Classification& classification,
+                  const CountedSampling& sampled, const PipelineOptions& options, Stopwatch& clock,
+                  PipelineResult& result) {
+  SamplingReport& report = result.report;
+  TriangulationOptions tri_options = options.triangulation;
+  tri_options.cancel = options.sampling.cancel;
+  tri_options.relax_surface = &input;  // M_sub's surface, with fewer triangles
+  if (!(tri_options.max_boundary_gap > 0.0)) tri_options.max_boundary_gap = 4.0 * sampled.r_min;
+  TriangulationResult remesh =
+      triangulate_samples(sub, adjacency, sampled.vertices, classification, tri_options);
+  report.timings.triangulate = clock.lap();
+  finish_stage(options, "triangulate", report.timings.triangulate);
+  report.remesh = measure_remesh(input, remesh.mesh, options.remesh_measure);
+  report.remesh_measure_ms = clock.lap();
+  report.triangulation = remesh.stats;
+  result.remesh_vertices = remesh_vertex_set(sampled.samples, remesh, sub, classification);
+  result.remesh = std::move(remesh.mesh);
+}
+
 PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& requested) {
   const double area = surface_area(mesh);
   PipelineOptions options = resolved(requested, area);
@@ -232,30 +265,9 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   report.options.sampling.alpha = options.sampling.alpha;
   report.timings.sample = clock.lap();
   if (options.on_stage) options.on_stage("sample", report.timings.sample);
-  report.first_pass_samples = sampled.first_pass_samples;
-  report.r_min = sampled.r_min;
-  report.sample_classes = sampled.counts;
-  report.samples = sampled.samples.size();
-  report.trials = sampled.trials;
-  report.passes = sampled.passes;
-  report.inserted = sampled.inserted;
-  report.radius_scale = sampled.radius_scale;
-
-  if (options.triangulate) {
-    TriangulationOptions tri_options = options.triangulation;
-    tri_options.cancel = options.sampling.cancel;
-    tri_options.relax_surface = &mesh;  // M_sub's surface, with fewer triangles
-    if (!(tri_options.max_boundary_gap > 0.0)) tri_options.max_boundary_gap = 4.0 * sampled.r_min;
-    TriangulationResult remesh =
-        triangulate_samples(sub.mesh, adjacency, sampled.vertices, classification, tri_options);
-    report.timings.triangulate = clock.lap();
-    finish_stage(options, "triangulate", report.timings.triangulate);
-    report.remesh = measure_remesh(mesh, remesh.mesh, options.remesh_measure);
-    report.remesh_measure_ms = clock.lap();
-    report.triangulation = remesh.stats;
-    result.remesh_vertices = remesh_vertex_set(sampled.samples, remesh, sub.mesh, classification);
-    result.remesh = std::move(remesh.mesh);
-  }
+  record_sampling(sampled, report);
+  if (options.triangulate)
+    remesh_stage(mesh, sub.mesh, adjacency, classification, sampled, options, clock, result);
   result.samples = std::move(sampled.samples);
   return result;
 }

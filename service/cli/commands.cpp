@@ -182,6 +182,8 @@ struct ServiceFlags {
 
 }  // namespace
 
+// Long by design: the declaration of every subcommand and option, in the order --help prints
+// them; the work is in the run_* functions.
 int run_command_line(int argc, char** argv) {
   auto logger = spdlog::stderr_color_mt("bluenoise");
   spdlog::set_default_logger(logger);

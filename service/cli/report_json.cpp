@@ -62,6 +62,7 @@ nlohmann::json remesh_quality_to_json(const RemeshQuality& q) {
           {"meets_guarantees", q.meets_guarantees()}};
 }
 
+// Long by design: one JSON literal, laid out as the report is (config/result.schema.json).
 nlohmann::json report_to_json(const SamplingReport& r) {
   const PipelineOptions& o = r.options;
   const RepairReport& rep = r.repair;
