@@ -23,4 +23,7 @@ target_compile_definitions(bluenoise_cli PRIVATE BLUENOISE_VERSION="${PROJECT_VE
 
 add_executable(bluenoise main.cpp)
 target_link_libraries(bluenoise PRIVATE bluenoise::cli bluenoise_flags)
+# The executable stays at BUILD/service/bluenoise, where the scripts, the Dockerfile and the
+# docs expect it.
+set_target_properties(bluenoise PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/service)
 install(TARGETS bluenoise)
