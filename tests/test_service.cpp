@@ -451,7 +451,7 @@ TEST(Service, BulkJobsEachEndInExactlyOneTerminalStateWithCliIdenticalSamples) {
   }
   constexpr int kJobs = kThreadSanitizer ? 40 : 200;  // TSan runs the service ~10x slower
   const auto id_of = [](int i) {
-    char id[16];
+    char id[32];  // room for any int, so -Wformat-truncation has nothing to prove
     std::snprintf(id, sizeof id, "bulk-%03d", i);
     return std::string(id);
   };
