@@ -81,9 +81,7 @@ CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& 
   CountModel model;
   if (normalise) {
     const double r_min = minimum_radius(area, sampling.target_samples, 1.0);
-    std::vector<double> radii(sampler.unit_radii().size());
-    for (std::size_t v = 0; v < radii.size(); ++v) radii[v] = r_min * sampler.unit_radii()[v];
-    model = count_model(sub, adjacency, classification, radii, sampler.order());
+    model = count_model(sub, adjacency, classification, sampler.radii(r_min), sampler.order());
     sampling.alpha = alpha_for_count(model, target);
   }
   CountedSampling result;

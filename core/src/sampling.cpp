@@ -221,6 +221,13 @@ Sampler::Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
       search_(mesh, adjacency, options.geodesic),
       taken_(mesh.positions.size(), 0) {}
 
+std::vector<double> Sampler::radii(double r_min) const {
+  // r_min * (R / R_min at R_min = 1) is r_min * (exp + exp), as vertex_radii() computes it.
+  std::vector<double> radii(unit_radii_.size());
+  for (std::size_t v = 0; v < radii.size(); ++v) radii[v] = r_min * unit_radii_[v];
+  return radii;
+}
+
 SamplingResult Sampler::sample(const SamplingOptions& options) {
   if (options.seed != fixed_.seed || options.c != fixed_.c || options.geodesic != fixed_.geodesic ||
       options.conflict != fixed_.conflict)
@@ -235,9 +242,7 @@ SamplingResult Sampler::sample(const SamplingOptions& options) {
                                       " vertices; use a finer --subdivision");
   SamplingResult result;
   result.r_min = minimum_radius(area_, target, options.alpha);
-  // r_min * (R / R_min at R_min = 1): the same doubles as vertex_radii(classification, r_min, c).
-  std::vector<double> radii(unit_radii_.size());
-  for (std::size_t v = 0; v < radii.size(); ++v) radii[v] = result.r_min * unit_radii_[v];
+  const std::vector<double> radii = this->radii(result.r_min);
   const Classification& classification = classification_;
   const TriangleMesh& mesh = mesh_;
   const std::vector<Index>& order = order_;

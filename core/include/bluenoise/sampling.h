@@ -99,8 +99,9 @@ class Sampler {
   Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
           const Classification& classification, const SamplingOptions& options);
   [[nodiscard]] SamplingResult sample(const SamplingOptions& options);
-  /// R(v) / R_min: vertex_radii() at R_min = 1.
-  [[nodiscard]] const std::vector<double>& unit_radii() const { return unit_radii_; }
+  /// The radius field at `r_min`: the same doubles as vertex_radii(classification, r_min, c),
+  /// from the field at R_min = 1 computed once.
+  [[nodiscard]] std::vector<double> radii(double r_min) const;
   [[nodiscard]] double area() const { return area_; }
   /// The candidate order: corners, then sharp, then smooth vertices, each class shuffled.
   [[nodiscard]] const std::vector<Index>& order() const { return order_; }
