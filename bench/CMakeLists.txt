@@ -37,3 +37,10 @@ target_link_libraries(bluenoise-floor PRIVATE bluenoise::core TBB::tbb bluenoise
 add_executable(bluenoise-classification classification_main.cpp)
 target_link_libraries(bluenoise-classification PRIVATE bluenoise::core TBB::tbb CLI11::CLI11
                       bluenoise_flags)
+
+# Every benchmark program allocates as the `bluenoise` executable does (transparent huge pages
+# for large blocks, service/cli/huge_page_new.cpp), so in-process figures match the CLI's.
+foreach(program bluenoise-quality bluenoise-subdivision-curve bluenoise-refine bluenoise-direct
+                bluenoise-remesh bluenoise-floor bluenoise-classification)
+  target_link_libraries(${program} PRIVATE bluenoise_huge_page_new)
+endforeach()

@@ -46,7 +46,7 @@ set(BLUENOISE_TESTS
   test_eigen_api
 )
 # Tests with their own link line, defined below.
-set(BLUENOISE_EXTRA_TESTS test_openmesh)
+set(BLUENOISE_EXTRA_TESTS test_openmesh test_huge_pages)
 file(GLOB bluenoise_test_sources RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 list(REMOVE_ITEM bluenoise_test_sources test_support.cpp)
@@ -63,6 +63,11 @@ foreach(name IN LISTS BLUENOISE_TESTS)
   add_dependencies(${name} bluenoise)
   gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# The executables' operator new (service/cli/huge_page_new.cpp), on its own.
+add_executable(test_huge_pages test_huge_pages.cpp)
+target_link_libraries(test_huge_pages PRIVATE bluenoise_huge_page_new GTest::gtest_main bluenoise_flags)
+gtest_discover_tests(test_huge_pages TEST_PREFIX "test_huge_pages." DISCOVERY_TIMEOUT 60)
 
 add_executable(test_openmesh test_openmesh.cpp)
 target_link_libraries(test_openmesh PRIVATE bluenoise::openmesh GTest::gtest_main bluenoise_flags)

@@ -21,8 +21,13 @@ target_link_libraries(bluenoise_cli
   PRIVATE TBB::tbb fmt::fmt bluenoise_flags)
 target_compile_definitions(bluenoise_cli PRIVATE BLUENOISE_VERSION="${PROJECT_VERSION}")
 
+# Large allocations on transparent huge pages (huge_page_new.cpp): linked into executables only,
+# never into a library.
+add_library(bluenoise_huge_page_new OBJECT huge_page_new.cpp)
+target_link_libraries(bluenoise_huge_page_new PRIVATE bluenoise_flags)
+
 add_executable(bluenoise main.cpp)
-target_link_libraries(bluenoise PRIVATE bluenoise::cli bluenoise_flags)
+target_link_libraries(bluenoise PRIVATE bluenoise::cli bluenoise_huge_page_new bluenoise_flags)
 # The executable stays at BUILD/service/bluenoise, where the scripts, the Dockerfile and the
 # docs expect it.
 set_target_properties(bluenoise PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/service)
