@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <string>
 #include <utility>
@@ -314,6 +315,55 @@ double longest_edge(const TriangleMesh& mesh) {
       [](double x, double y) { return std::max(x, y); });
 }
 
+/// The share of half-edges longer than h.
+double share_longer_than(const TriangleMesh& mesh, double h) {
+  if (mesh.triangles.empty()) return 0.0;
+  const std::size_t longer = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), kGrain), std::size_t{0},
+      [&](const auto& r, std::size_t count) {
+        for (std::size_t t = r.begin(); t != r.end(); ++t) {
+          const Triangle& tri = mesh.triangles[t];
+          for (int i = 0; i < 3; ++i)
+            count += (mesh.positions[tri[i]] - mesh.positions[tri[(i + 1) % 3]]).norm() > h;
+        }
+        return count;
+      },
+      std::plus<>());
+  return static_cast<double>(longer) / static_cast<double>(3 * mesh.triangles.size());
+}
+
+/// When at least this share of the half-edges left after the bisection to 2h are longer than h,
+/// the last octave is one uniform 1-to-4 split instead of more bisection. The bisection splits
+/// the short "cross" edges it makes as well, so the uniform split costs few extra vertices:
+/// measured on 14 shared meshes and sizes (vote meshes and M_sub), the uniform split has
+/// -1.6 ... +2.1% the vertices of the bisection where the share is >= 0.83, and 2.7-14% more
+/// where it is 0.73-0.82.
+constexpr double kUniformShare = 0.83;
+
+/// Auto mode: longest-edge-first bisection to 2h (sequential: its order numbers the vertices),
+/// then the last octave to h as one parallel uniform 1-to-4 split where nearly every edge needs
+/// it, else bisection. That split makes 3/4 of the vertices in a fraction of the time (FANDISK
+/// N = 20,000, vote mesh to M_sub: 87 ms against 578 ms). Deterministic for any thread count.
+void subdivide_auto(const TriangleMesh& mesh, double h, std::size_t max_vertices,
+                    const CancelFlag& cancel, SubdividedMesh& result) {
+  const TriangleMesh* coarse = &mesh;
+  if (longest_edge(mesh) > 2.0 * h) {
+    subdivide_to_length(mesh, 2.0 * h, max_vertices, cancel, result);
+    coarse = &result.mesh;
+  }
+  if (share_longer_than(*coarse, h) >= kUniformShare) {
+    TriangleMesh fine = split_one_to_four(*coarse, max_vertices, cancel, result.parents);
+    result.mesh = std::move(fine);
+    result.longest_edge = longest_edge(result.mesh);
+    return;
+  }
+  SubdividedMesh rest;
+  subdivide_to_length(*coarse, h, max_vertices, cancel, rest);
+  result.parents.insert(result.parents.end(), rest.parents.begin(), rest.parents.end());
+  result.mesh = std::move(rest.mesh);
+  result.longest_edge = rest.longest_edge;
+}
+
 }  // namespace
 
 SubdividedMesh subdivide_midpoint(const TriangleMesh& mesh, const SubdivisionOptions& options) {
@@ -321,8 +371,7 @@ SubdividedMesh subdivide_midpoint(const TriangleMesh& mesh, const SubdivisionOpt
   if (options.mode == SubdivisionMode::Auto) {
     if (!(options.max_edge_length > 0.0) || !std::isfinite(options.max_edge_length))
       throw Error(ErrorCode::Usage, "subdivision: max_edge_length must be a positive length");
-    subdivide_to_length(mesh, options.max_edge_length, options.max_vertices, options.cancel,
-                        result);
+    subdivide_auto(mesh, options.max_edge_length, options.max_vertices, options.cancel, result);
   } else {
     if (options.levels < 0) throw Error(ErrorCode::Usage, "subdivision levels must be >= 0");
     for (int k = 0; k < options.levels; ++k)

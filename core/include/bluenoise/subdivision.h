@@ -13,7 +13,10 @@
 namespace bluenoise {
 
 enum class SubdivisionMode {
-  Auto,     ///< split edges at their midpoints, longest first, until every edge <= max_edge_length
+  /// Split edges at their midpoints until every edge <= max_edge_length = h: longest first down
+  /// to 2h, then one uniform 1-to-4 split where >= 83% of the edges are still longer than h
+  /// (else longest first down to h).
+  Auto,
   Uniform,  ///< `levels` uniform 1-to-4 midpoint splits (levels = 1 is the paper)
 };
 
