@@ -524,7 +524,9 @@ void permute(VoteTensors& tensors, const std::vector<Index>& order) {
   auto apply = [&](auto& field) {
     if (field.empty()) return;
     std::remove_reference_t<decltype(field)> moved(order.size());
-    for (std::size_t i = 0; i < order.size(); ++i) moved[i] = field[order[i]];
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 8192), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) moved[i] = field[order[i]];
+    });
     field = std::move(moved);
   };
   apply(tensors.large);

@@ -126,13 +126,18 @@ std::vector<Index> reorder_along_z_curve(TriangleMesh& mesh, double cell) {
   std::vector<Index> order = z_order(mesh.positions, cell);
   std::vector<Index> new_index(nv);
   std::vector<Vec3> positions(nv);
-  for (std::size_t i = 0; i < nv; ++i) {
-    new_index[order[i]] = static_cast<Index>(i);
-    positions[i] = mesh.positions[order[i]];
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 8192), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      new_index[order[i]] = static_cast<Index>(i);
+      positions[i] = mesh.positions[order[i]];
+    }
+  });
   mesh.positions = std::move(positions);
-  for (Triangle& t : mesh.triangles)
-    for (Index& v : t) v = new_index[v];
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), 8192),
+                    [&](const auto& r) {
+                      for (std::size_t t = r.begin(); t != r.end(); ++t)
+                        for (Index& v : mesh.triangles[t]) v = new_index[v];
+                    });
   return order;
 }
 
