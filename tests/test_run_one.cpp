@@ -213,6 +213,14 @@ TEST_F(RunOne, AJobWithOutputsMeshWritesTheRemeshAsASecondOutput) {
   EXPECT_EQ(result["report"]["triangulation"]["relax_iterations"], 3);
   EXPECT_GT(result["report"]["triangulation"]["relaxed_vertices"].get<int>(), 0);
   EXPECT_GT(result["timings_ms"].value("triangulate", 0.0), 0.0);
+  // The remesh's progress lines reach the log as job_progress events, the first one its start.
+  bool progress = false;
+  for (const json& e : parse_json_lines(r.stderr_text))
+    if (!e.is_discarded() && e.value("event", "") == "job_progress") {
+      EXPECT_EQ(e.value("job", ""), "remeshed.json") << e.dump();
+      progress = progress || e.value("message", "").rfind("remesh: the dual of ", 0) == 0;
+    }
+  EXPECT_TRUE(progress) << r.stderr_text;
 }
 
 TEST_F(RunOne, MissingOutputRootIsCreatedLikeTheFoldersBelowIt) {

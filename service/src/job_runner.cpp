@@ -353,6 +353,7 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
       timings[std::string(stage)] = ms;
       if (context.on_stage) context.on_stage(stage, ms);
     };
+    options.triangulation.on_progress = context.on_progress;
     FileIdentity input_identity;
     std::string mesh_bytes = read_input_mesh(fs, config, job, file_name, input_identity);
     check_outputs(fs, config, job, file_name, input_identity);

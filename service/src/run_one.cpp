@@ -261,9 +261,15 @@ int run_one(const RunOneOptions& options) {
         .clock = clock,
         .cancel = CancelFlag{&cancel},
         .spool_root = {},  // no spool: only the output root's free space counts
-        .on_stage = [&](std::string_view stage, double ms) {
-          log.info("job_stage", {{"job", file_name}, {"stage", stage}, {"ms", ms}});
-        }};
+        .on_stage =
+            [&](std::string_view stage, double ms) {
+              log.info("job_stage", {{"job", file_name}, {"stage", stage}, {"ms", ms}});
+            },
+        .on_progress =
+            [&](std::string_view line) {
+              log.info("job_progress", {{"job", file_name}, {"message", line}});
+            },
+    };
     log.info("job_started", {{"job", file_name},
                              {"path", job_path},
                              {"threads", tbb::global_control::active_value(

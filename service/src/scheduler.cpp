@@ -222,6 +222,10 @@ JobRun Scheduler::run(const Claim& claim, CancelFlag cancel) {
             log_.info("job_stage", {{"job", claim.name}, {"stage", stage}, {"ms", ms}});
             record_stage(stage, ms);
           },
+      .on_progress =
+          [&](std::string_view line) {
+            log_.info("job_progress", {{"job", claim.name}, {"message", line}});
+          },
       .reserve_outputs =
           [this](const std::string& name, const std::vector<std::string>& outputs) {
             reserve_outputs(name, outputs);

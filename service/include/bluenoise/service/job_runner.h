@@ -41,6 +41,9 @@ struct JobContext {
   std::string spool_root;
   /// Called for each pipeline stage with its duration (the service logs it).
   std::function<void(std::string_view stage, double ms)> on_stage;
+  /// Called with each progress line of a long stage (the remesh's rounds; the service logs
+  /// them as job_progress events). Empty: not reported.
+  std::function<void(std::string_view line)> on_progress = {};
   /// Called once the job is valid and its input read, before any work: claims the job's output
   /// paths for it, throwing JobError(BadJob) if another job owns one (the scheduler keeps the
   /// owners in the spool). Empty: not checked (run-one).
