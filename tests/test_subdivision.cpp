@@ -190,11 +190,12 @@ TEST(VertexAdjacency, MatchesABruteForceScanOfTheTriangles) {
     ASSERT_EQ(std::vector<Index>(n.begin(), n.end()), neighbors[v]) << "vertex " << v;
     const auto t = adjacency.triangles(v);
     ASSERT_EQ(std::vector<Index>(t.begin(), t.end()), triangles[v]) << "vertex " << v;
-    for (std::size_t k = 0; k < t.size(); ++k) {
-      const Triangle& tri = m.triangles[t[k]];
-      const int i = tri[0] == v ? 0 : tri[1] == v ? 1 : 2;
-      const std::array<Index, 2> expected{tri[(i + 1) % 3], tri[(i + 2) % 3]};
-      ASSERT_EQ(adjacency.opposite_edges(v)[k], expected);
+    for (Index tri : t) {  // (v, j, k) is the triangle itself, rotated
+      const auto [j, k] = opposite_edge(m, v, tri);
+      const Triangle& corners = m.triangles[tri];
+      const bool rotation = (corners == Triangle{v, j, k}) || (corners == Triangle{j, k, v}) ||
+                            (corners == Triangle{k, v, j});
+      ASSERT_TRUE(rotation) << "vertex " << v << ", triangle " << tri;
     }
   }
 }

@@ -24,6 +24,16 @@ struct FaceData {
   std::vector<double> areas;
 };
 
+/// Twice the area times the unit normal of triangle f.
+Vec3 area_normal(const TriangleMesh& mesh, std::size_t f) {
+  const auto& [a, b, c] = mesh.triangles[f];
+  return (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
+}
+
+Vec3 unit_normal(const Vec3& area_normal, double norm) {
+  return norm > 0.0 ? Vec3(area_normal / norm) : Vec3::Zero();
+}
+
 /// Without centroids (M_sub: its searches gather vertices only) a third less memory.
 FaceData face_data(const TriangleMesh& mesh, bool with_centroids = true) {
   FaceData d;
@@ -33,14 +43,14 @@ FaceData face_data(const TriangleMesh& mesh, bool with_centroids = true) {
   d.areas.resize(nf);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 4096), [&](const auto& r) {
     for (std::size_t f = r.begin(); f != r.end(); ++f) {
-      const auto& [a, b, c] = mesh.triangles[f];
-      const Vec3 cross =
-          (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
+      const Vec3 cross = area_normal(mesh, f);
       const double norm = cross.norm();
       d.areas[f] = 0.5 * norm;
-      d.normals[f] = norm > 0.0 ? Vec3(cross / norm) : Vec3::Zero();
-      if (with_centroids)
+      d.normals[f] = unit_normal(cross, norm);
+      if (with_centroids) {
+        const auto& [a, b, c] = mesh.triangles[f];
         d.centroids[f] = (mesh.positions[a] + mesh.positions[b] + mesh.positions[c]) / 3.0;
+      }
     }
   });
   return d;
@@ -122,21 +132,36 @@ void denoise_normals(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
   for (std::size_t i = 0; i < nf; ++i) faces.normals[order[i]] = normals[i];
 }
 
-/// A bend vertex has two incident face normals more than ~1e-6 rad apart (up to sign: tensor
-/// voting cannot see a fold).
-std::vector<std::uint8_t> bend_vertices(const VertexAdjacency& adjacency, const FaceData& faces) {
+/// A bend vertex has two incident face normals (normal_of(f)) more than ~1e-6 rad apart (up to
+/// sign: tensor voting cannot see a fold).
+template <class NormalOf>
+std::vector<std::uint8_t> bend_vertices_by(const VertexAdjacency& adjacency, NormalOf&& normal_of) {
   std::vector<std::uint8_t> is_bend(adjacency.vertex_count(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, is_bend.size(), 4096), [&](const auto& r) {
     for (std::size_t v = r.begin(); v != r.end(); ++v) {
       const auto around = adjacency.triangles(static_cast<Index>(v));
       if (around.empty()) continue;
-      const Vec3& first = faces.normals[around[0]];
+      const Vec3 first = normal_of(around[0]);
       is_bend[v] = std::any_of(around.begin(), around.end(), [&](Index f) {
-        return faces.normals[f].cross(first).squaredNorm() > 1e-12;
+        return normal_of(f).cross(first).squaredNorm() > 1e-12;
       });
     }
   });
   return is_bend;
+}
+
+std::vector<std::uint8_t> bend_vertices(const VertexAdjacency& adjacency, const FaceData& faces) {
+  return bend_vertices_by(adjacency, [&](Index f) -> const Vec3& { return faces.normals[f]; });
+}
+
+/// The same from the mesh's raw face normals, computed where needed instead of stored (M_sub:
+/// 32 B per face, ~64 B per vertex at the classification's memory peak).
+std::vector<std::uint8_t> bend_vertices(const TriangleMesh& mesh,
+                                        const VertexAdjacency& adjacency) {
+  return bend_vertices_by(adjacency, [&](Index f) {
+    const Vec3 cross = area_normal(mesh, f);
+    return unit_normal(cross, cross.norm());
+  });
 }
 
 /// Answers "is there a bend vertex within sigma of p?" conservatively (it may say yes when the
@@ -608,8 +633,10 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   result.sigma_small = scale_aware ? options.small_fraction * sigma : 0.0;
   result.eigenvalues.resize(n);
   result.classes.assign(n, VertexClass::Smooth);
-  const FaceData faces = face_data(mesh, false);
-  const std::vector<std::uint8_t> is_bend = bend_vertices(adjacency, faces);
+  // Face normals and areas only for the paper's one-ring tensors; the neighbourhood searches
+  // below gather vertices only (no centroids).
+  const FaceData faces = scale_aware ? FaceData{} : face_data(mesh, false);
+  const std::vector<std::uint8_t> is_bend = bend_vertices(mesh, adjacency);
   std::vector<std::uint8_t> corner_candidate(n, 0), sharp_candidate(n, 0), unseparated(n, 0);
   std::vector<double> corner_strength(n, 0.0), crease_saliency(n, 0.0);
   const double ring_sharp = options.ring_fraction * options.sharp_threshold;

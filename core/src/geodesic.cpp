@@ -115,7 +115,8 @@ bool GeodesicSearch::run(std::span<const Index> sources, double radius, const st
       if (!final_[w]) update(w, d + (p[w] - p[u]).norm(), o, field);
     if (method_ == Geodesic::Fmm) {
       // Only a triangle with exactly one other finalised corner can update its third corner.
-      for (const auto& [j, k] : adjacency_.opposite_edges(u)) {
+      for (Index t : adjacency_.triangles(u)) {
+        const auto [j, k] = opposite_edge(mesh_, u, t);
         if (final_[j] == final_[k]) continue;
         if (final_[j]) {
           update(k, triangle_update(p[u], p[j], p[k], d, distance_[j]), o, field);

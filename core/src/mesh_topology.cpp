@@ -7,16 +7,14 @@
 
 #include <algorithm>
 #include <atomic>
-#include <tuple>
-#include <utility>
 
 namespace bluenoise {
 
 VertexAdjacency::VertexAdjacency(const TriangleMesh& mesh) {
   const std::size_t n = mesh.positions.size(), nt = mesh.triangles.size();
   // Incident triangles in CSR form, in parallel: atomic counts, an atomic scatter, then each
-  // vertex's list sorted by triangle, so the result is the sequential one (increasing
-  // triangle numbers) whatever the thread count.
+  // vertex's list sorted, so the result (increasing triangle numbers) does not depend on the
+  // thread count.
   std::vector<std::uint32_t> count(n, 0);
   const tbb::blocked_range<std::size_t> all_triangles(0, nt, 16384);
   tbb::parallel_for(all_triangles, [&](const auto& r) {
@@ -29,32 +27,18 @@ VertexAdjacency::VertexAdjacency(const TriangleMesh& mesh) {
   for (std::size_t v = 0; v < n; ++v) triangle_offsets_[v + 1] = triangle_offsets_[v] + count[v];
   std::copy(triangle_offsets_.begin(), triangle_offsets_.end() - 1, count.begin());  // fill
   triangles_.resize(triangle_offsets_[n]);
-  opposite_.resize(triangle_offsets_[n]);
   tbb::parallel_for(all_triangles, [&](const auto& r) {
-    for (std::size_t t = r.begin(); t != r.end(); ++t) {
-      const Triangle& tri = mesh.triangles[t];
-      for (int i = 0; i < 3; ++i) {
-        const std::uint32_t slot =
-            std::atomic_ref<std::uint32_t>(count[tri[i]]).fetch_add(1, std::memory_order_relaxed);
-        triangles_[slot] = static_cast<Index>(t);
-        opposite_[slot] = {tri[(i + 1) % 3], tri[(i + 2) % 3]};
-      }
-    }
+    for (std::size_t t = r.begin(); t != r.end(); ++t)
+      for (Index v : mesh.triangles[t])
+        triangles_[std::atomic_ref<std::uint32_t>(count[v]).fetch_add(
+            1, std::memory_order_relaxed)] = static_cast<Index>(t);
   });
   std::vector<std::uint32_t>().swap(count);
   const tbb::blocked_range<std::size_t> all(0, n, 8192);
   tbb::parallel_for(all, [&](const auto& r) {
-    std::vector<std::pair<Index, std::array<Index, 2>>> list;
-    for (std::size_t v = r.begin(); v != r.end(); ++v) {
-      const std::uint32_t begin = triangle_offsets_[v], end = triangle_offsets_[v + 1];
-      if (std::is_sorted(triangles_.begin() + begin, triangles_.begin() + end)) continue;
-      list.clear();
-      for (std::uint32_t i = begin; i < end; ++i) list.emplace_back(triangles_[i], opposite_[i]);
-      std::sort(list.begin(), list.end(),
-                [](const auto& a, const auto& b) { return a.first < b.first; });
-      for (std::uint32_t i = begin; i < end; ++i)
-        std::tie(triangles_[i], opposite_[i]) = list[i - begin];
-    }
+    for (std::size_t v = r.begin(); v != r.end(); ++v)
+      std::sort(triangles_.begin() + triangle_offsets_[v],
+                triangles_.begin() + triangle_offsets_[v + 1]);
   });
 
   // Neighbours: the corners of the incident triangles, sorted and unique per vertex. Two
@@ -63,8 +47,9 @@ VertexAdjacency::VertexAdjacency(const TriangleMesh& mesh) {
   auto ring_of = [&](std::size_t v, std::vector<Index>& ring) {
     ring.clear();
     for (std::uint32_t i = triangle_offsets_[v]; i < triangle_offsets_[v + 1]; ++i) {
-      ring.push_back(opposite_[i][0]);
-      ring.push_back(opposite_[i][1]);
+      const auto [j, k] = opposite_edge(mesh, static_cast<Index>(v), triangles_[i]);
+      ring.push_back(j);
+      ring.push_back(k);
     }
     std::sort(ring.begin(), ring.end());
     ring.erase(std::unique(ring.begin(), ring.end()), ring.end());

@@ -95,13 +95,12 @@ FeatureGraph build_feature_graph(const TriangleMesh& sub, const VertexAdjacency&
   const std::size_t n = sub.positions.size();
   for (Index v = 0; v < n; ++v) {
     const auto tris = adjacency.triangles(v);
-    const auto opposite = adjacency.opposite_edges(v);
     for (Index w : adjacency.neighbors(v)) {
       if (w < v) continue;
       std::array<Index, 2> faces{};
       int count = 0;
       for (std::size_t i = 0; i < tris.size(); ++i)
-        if (opposite[i][0] == w || opposite[i][1] == w) {
+        if (const auto [j, k] = opposite_edge(sub, v, tris[i]); j == w || k == w) {
           if (count < 2) faces[static_cast<std::size_t>(count)] = tris[i];
           ++count;
         }
