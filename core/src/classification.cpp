@@ -14,6 +14,7 @@
 
 #include "bluenoise/errors.h"
 #include "bluenoise/subdivision.h"
+#include "detail/grid_key.h"
 
 namespace bluenoise {
 namespace {
@@ -149,38 +150,28 @@ class NearBend {
       : inverse_cell_(1.0 / sigma) {
     std::vector<std::uint64_t> occupied;
     for (std::size_t v = 0; v < positions.size(); ++v)
-      if (is_bend[v]) occupied.push_back(key(cell(positions[v])));
+      if (is_bend[v]) occupied.push_back(detail::pack_cell(cell(positions[v])));
     std::sort(occupied.begin(), occupied.end());
     occupied.erase(std::unique(occupied.begin(), occupied.end()), occupied.end());
     for (std::uint64_t k : occupied) {
-      const Cell c = unpack(k);
+      const Cell c = detail::unpack_cell(k);
       for (std::int64_t dx = -1; dx <= 1; ++dx)
         for (std::int64_t dy = -1; dy <= 1; ++dy)
           for (std::int64_t dz = -1; dz <= 1; ++dz)
-            cells_.insert(key({c[0] + dx, c[1] + dy, c[2] + dz}));
+            cells_.insert(detail::pack_cell({c[0] + dx, c[1] + dy, c[2] + dz}));
     }
   }
-  bool operator()(const Vec3& p) const { return cells_.count(key(cell(p))) != 0; }
+  bool operator()(const Vec3& p) const { return cells_.count(detail::pack_cell(cell(p))) != 0; }
 
  private:
-  using Cell = std::array<std::int64_t, 3>;
-  static constexpr std::int64_t kBias = 1 << 20;  // cells in [-2^20, 2^20) per axis
+  using Cell = detail::GridCell;
+  static constexpr std::int64_t kBias = detail::kCellBias;
   [[nodiscard]] Cell cell(const Vec3& p) const {
     auto c = [&](double x) {
       return std::clamp(static_cast<std::int64_t>(std::floor(x * inverse_cell_)), -kBias + 1,
                         kBias - 2);
     };
     return {c(p.x()), c(p.y()), c(p.z())};
-  }
-  static std::uint64_t key(const Cell& c) {
-    auto part = [](std::int64_t x) { return static_cast<std::uint64_t>(x + kBias); };
-    return part(c[0]) | part(c[1]) << 21 | part(c[2]) << 42;
-  }
-  static Cell unpack(std::uint64_t k) {
-    auto part = [&](int shift) {
-      return static_cast<std::int64_t>((k >> shift) & 0x1FFFFF) - kBias;
-    };
-    return {part(0), part(21), part(42)};
   }
   double inverse_cell_;
   std::unordered_set<std::uint64_t> cells_;

@@ -8,6 +8,7 @@
 #include <unordered_map>
 
 #include "bluenoise/errors.h"
+#include "detail/grid_key.h"
 
 namespace bluenoise {
 
@@ -49,12 +50,11 @@ class SampleGrid {
 
  private:
   [[nodiscard]] std::uint64_t key(const Vec3& p, int dx, int dy, int dz) const {
-    auto part = [&](double x, int d) {
-      const auto c = static_cast<std::int64_t>(std::floor(x * inverse_)) + d;
-      return static_cast<std::uint64_t>(std::clamp<std::int64_t>(c, -(1 << 20), (1 << 20) - 1) +
-                                        (1 << 20));
+    auto c = [&](double x, int d) {
+      const auto i = static_cast<std::int64_t>(std::floor(x * inverse_)) + d;
+      return std::clamp<std::int64_t>(i, -detail::kCellBias, detail::kCellBias - 1);
     };
-    return part(p.x(), dx) | part(p.y(), dy) << 21 | part(p.z(), dz) << 42;
+    return detail::pack_cell({c(p.x(), dx), c(p.y(), dy), c(p.z(), dz)});
   }
   double inverse_;
   std::unordered_map<std::uint64_t, std::vector<Index>> cells_;
