@@ -228,6 +228,161 @@ void write_plots(const std::filesystem::path& dir, const AnalyzeArgs& args,
                       {.title = name + ": " + std::to_string(first.quality.count) + " samples"}));
 }
 
+/// The quality measure's options from the command line.
+QualityOptions quality_options_of(const AnalyzeArgs& args) {
+  QualityOptions quality_options;
+  quality_options.feature_angle_deg = args.feature_angle;
+  quality_options.geodesic = args.geodesic == "dijkstra" ? Geodesic::Dijkstra : Geodesic::Fmm;
+  return quality_options;
+}
+
+/// The spectrum's options from the command line (same geodesic as the quality measure).
+SpectrumOptions spectrum_options_of(const AnalyzeArgs& args, const QualityOptions& quality) {
+  SpectrumOptions spectrum_options;
+  spectrum_options.window_sigma = args.window_sigma;
+  spectrum_options.f_max = args.f_max;
+  spectrum_options.geodesic = quality.geodesic;
+  return spectrum_options;
+}
+
+/// Reads one sample file and measures its quality and spectrum on `mesh`, logging a summary.
+RunResult analyze_run(const std::string& file, const TriangleMesh& mesh,
+                      const QualityOptions& quality_options,
+                      const SpectrumOptions& spectrum_options) {
+  RunResult r;
+  r.file = file;
+  r.cloud = read_point_cloud_ply(file);
+  if (r.cloud.positions.size() < 2)
+    throw Error(ErrorCode::InvalidInput, file + ": needs at least two points, has " +
+                                             std::to_string(r.cloud.positions.size()));
+  auto t = Clock::now();
+  const std::vector<double>* radii = r.cloud.radii ? &*r.cloud.radii : nullptr;
+  r.quality = analyze_samples(mesh, r.cloud.positions, radii, quality_options);
+  r.quality_ms = ms_since(t);
+  t = Clock::now();
+  r.spectrum = surface_spectrum(mesh, r.cloud.positions, spectrum_options);
+  r.spectrum_ms = ms_since(t);
+  spdlog::info(
+      "{}: {} points, rho geodesic {:.3f}, coverage {:.3f}, corners {}/{}, spectrum "
+      "peak {:.3f} at f = {:.2f} ({:.0f} + {:.0f} ms)",
+      file, r.quality.count, r.quality.rho_geodesic, r.quality.coverage, r.quality.corners_hit,
+      r.quality.corners, r.spectrum.summary.peak_value, r.spectrum.summary.peak_frequency,
+      r.quality_ms, r.spectrum_ms);
+  return r;
+}
+
+/// The spectra of all runs averaged, with the mean's summary logged.
+SurfaceSpectrum mean_spectrum(const AnalyzeArgs& args, const std::vector<RunResult>& runs) {
+  std::vector<SurfaceSpectrum> spectra;
+  for (const RunResult& r : runs) spectra.push_back(r.spectrum);
+  const SurfaceSpectrum mean = average_spectra(spectra);
+  const SpectrumSummary& s = mean.summary;
+  spdlog::info(
+      "{}: mean of {} set(s): RAPS peak {:.3f} at f = {:.2f}, low-frequency energy "
+      "{:.3f}, anisotropy beyond the cut-off {:.2f} dB",
+      args.input, mean.runs, s.peak_value, s.peak_frequency, s.low_frequency_energy,
+      s.anisotropy_beyond_cutoff_db);
+  return mean;
+}
+
+/// Reads the --mesh remesh into `remesh` and returns its measures against `mesh` as JSON.
+json measure_remesh_file(const AnalyzeArgs& args, const TriangleMesh& mesh,
+                         std::optional<TriangleMesh>& remesh) {
+  remesh = read_mesh(args.remesh).mesh;
+  const auto t = Clock::now();
+  const RemeshQuality q = measure_remesh(mesh, *remesh);
+  json remesh_json = remesh_quality_to_json(q);
+  remesh_json["file"] = args.remesh;
+  remesh_json["measure_ms"] = ms_since(t);
+  spdlog::info(
+      "{}: {} vertices, {} triangles, genus {} (input {}), Q min {:.3f}, Hausdorff "
+      "{:.3f} % of the diagonal, guarantees {}",
+      args.remesh, q.output.vertices, q.output.faces, q.output.genus, q.input.genus, q.quality_min,
+      q.hausdorff_percent, q.meets_guarantees() ? "met" : "NOT met");
+  return remesh_json;
+}
+
+/// Writes the --plots pictures (remesh.svg too when there is a remesh); returns the time taken.
+double write_all_plots(const AnalyzeArgs& args, const TriangleMesh& mesh, const RunResult& first,
+                       const SurfaceSpectrum& mean, const std::vector<Overlay>& overlays,
+                       const std::optional<TriangleMesh>& remesh) {
+  const auto t = Clock::now();
+  write_plots(args.plots, args, mesh, first, mean, overlays);
+  if (remesh) {
+    MeshPictureOptions picture;
+    picture.draw_edges = true;
+    picture.point_radius = 0.0;
+    picture.title = std::filesystem::path(args.remesh).filename().string() + ": " +
+                    std::to_string(remesh->triangles.size()) + " triangles";
+    write_svg_file(std::filesystem::path(args.plots) / "remesh.svg",
+                   mesh_points_svg(*remesh, {}, nullptr, picture));
+  }
+  const double plots_ms = ms_since(t);
+  spdlog::info("plots written to {}", args.plots);
+  return plots_ms;
+}
+
+/// What the analysis measured and how, gathered for the --json output.
+struct AnalysisOutput {
+  const TriangleMesh& mesh;
+  const SpectrumOptions& spectrum_options;
+  const std::vector<RunResult>& runs;
+  const SurfaceSpectrum& mean;
+  const json& remesh_json;
+  double load_ms = 0.0;
+  double plots_ms = 0.0;
+  double total_ms = 0.0;
+};
+
+/// The --json document. Long because it is one flat JSON literal, a field a line.
+json analysis_json(const AnalyzeArgs& args, const AnalysisOutput& a) {
+  const RunResult& first = a.runs.front();
+  const SpectrumOptions& so = a.spectrum_options;
+  json runs_json = json::array();
+  for (const RunResult& r : a.runs) runs_json.push_back(run_json(r));
+  return {
+      {"input", args.input},
+      {"samples", args.samples},
+      {"mesh_vertices", a.mesh.positions.size()},
+      {"mesh_triangles", a.mesh.triangles.size()},
+      {"options",
+       {{"feature_angle_deg", args.feature_angle},
+        {"geodesic", args.geodesic},
+        {"window_sigma", so.window_sigma},
+        {"window_extent", so.window_extent},
+        {"f_max", so.f_max},
+        {"f_step", so.f_step},
+        {"bin_width", so.bin_width},
+        {"geodesic_edge_fraction", so.geodesic_edge_fraction}}},
+      {"counts", {{"total", first.quality.count}, {"classes", class_counts(first.cloud)}}},
+      {"quality", quality_report_to_json(first.quality)},
+      {"runs", runs_json},
+      {"runs_mean", runs_mean(runs_json)},
+      {"spectrum",
+       {{"runs", a.mean.runs},
+        {"sources", a.mean.sources},
+        {"boundary_sources", a.mean.boundary_sources},
+        {"mean_neighbours", json_number(a.mean.mean_neighbours)},
+        {"reference_vertices", first.spectrum.reference_vertices},
+        {"summary", summary_json(a.mean.summary)},
+        {"frequency", numbers(a.mean.radial.frequency)},
+        {"raps", numbers(a.mean.radial.raps)},
+        {"anisotropy_db", numbers(a.mean.radial.anisotropy_db)}}},
+      {"pcf", {{"r", numbers(a.mean.pcf.r)}, {"g", numbers(a.mean.pcf.g)}}},
+      {"remesh", a.remesh_json},
+      {"timings_ms", {{"load", a.load_ms}, {"plots", a.plots_ms}, {"total", a.total_ms}}},
+  };
+}
+
+/// Writes the --json document to `path`, one space of indent, a newline at the end.
+void write_json_file(const std::string& path, const json& out) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  if (!f) throw Error(ErrorCode::CannotCreateOutput, path + ": cannot create the file");
+  f << out.dump(1) << '\n';
+  f.close();
+  if (!f) throw Error(ErrorCode::Io, path + ": write error");
+}
+
 }  // namespace
 
 CLI::App* add_analyze_command(CLI::App& app, std::shared_ptr<AnalyzeArgs>& args) {
@@ -278,120 +433,29 @@ int run_analyze(const AnalyzeArgs& args) {
   const TriangleMesh& mesh = repaired.mesh;
   const double load_ms = ms_since(start);
 
-  QualityOptions quality_options;
-  quality_options.feature_angle_deg = args.feature_angle;
-  quality_options.geodesic = args.geodesic == "dijkstra" ? Geodesic::Dijkstra : Geodesic::Fmm;
-  SpectrumOptions spectrum_options;
-  spectrum_options.window_sigma = args.window_sigma;
-  spectrum_options.f_max = args.f_max;
-  spectrum_options.geodesic = quality_options.geodesic;
-
+  const QualityOptions quality_options = quality_options_of(args);
+  const SpectrumOptions spectrum_options = spectrum_options_of(args, quality_options);
   std::vector<RunResult> runs;
-  for (const std::string& file : args.samples) {
-    RunResult r;
-    r.file = file;
-    r.cloud = read_point_cloud_ply(file);
-    if (r.cloud.positions.size() < 2)
-      throw Error(ErrorCode::InvalidInput, file + ": needs at least two points, has " +
-                                               std::to_string(r.cloud.positions.size()));
-    auto t = Clock::now();
-    const std::vector<double>* radii = r.cloud.radii ? &*r.cloud.radii : nullptr;
-    r.quality = analyze_samples(mesh, r.cloud.positions, radii, quality_options);
-    r.quality_ms = ms_since(t);
-    t = Clock::now();
-    r.spectrum = surface_spectrum(mesh, r.cloud.positions, spectrum_options);
-    r.spectrum_ms = ms_since(t);
-    spdlog::info(
-        "{}: {} points, rho geodesic {:.3f}, coverage {:.3f}, corners {}/{}, spectrum "
-        "peak {:.3f} at f = {:.2f} ({:.0f} + {:.0f} ms)",
-        file, r.quality.count, r.quality.rho_geodesic, r.quality.coverage, r.quality.corners_hit,
-        r.quality.corners, r.spectrum.summary.peak_value, r.spectrum.summary.peak_frequency,
-        r.quality_ms, r.spectrum_ms);
-    runs.push_back(std::move(r));
-  }
-  std::vector<SurfaceSpectrum> spectra;
-  for (const RunResult& r : runs) spectra.push_back(r.spectrum);
-  const SurfaceSpectrum mean = average_spectra(spectra);
-  const RunResult& first = runs.front();
-  const SpectrumSummary& s = mean.summary;
-  spdlog::info(
-      "{}: mean of {} set(s): RAPS peak {:.3f} at f = {:.2f}, low-frequency energy "
-      "{:.3f}, anisotropy beyond the cut-off {:.2f} dB",
-      args.input, mean.runs, s.peak_value, s.peak_frequency, s.low_frequency_energy,
-      s.anisotropy_beyond_cutoff_db);
+  for (const std::string& file : args.samples)
+    runs.push_back(analyze_run(file, mesh, quality_options, spectrum_options));
+  const SurfaceSpectrum mean = mean_spectrum(args, runs);
 
   std::optional<TriangleMesh> remesh;
   json remesh_json;
-  if (!args.remesh.empty()) {
-    remesh = read_mesh(args.remesh).mesh;
-    const auto t = Clock::now();
-    const RemeshQuality q = measure_remesh(mesh, *remesh);
-    remesh_json = remesh_quality_to_json(q);
-    remesh_json["file"] = args.remesh;
-    remesh_json["measure_ms"] = ms_since(t);
-    spdlog::info(
-        "{}: {} vertices, {} triangles, genus {} (input {}), Q min {:.3f}, Hausdorff "
-        "{:.3f} % of the diagonal, guarantees {}",
-        args.remesh, q.output.vertices, q.output.faces, q.output.genus, q.input.genus,
-        q.quality_min, q.hausdorff_percent, q.meets_guarantees() ? "met" : "NOT met");
-  }
-
+  if (!args.remesh.empty()) remesh_json = measure_remesh_file(args, mesh, remesh);
   double plots_ms = 0.0;
-  if (!args.plots.empty()) {
-    const auto t = Clock::now();
-    write_plots(args.plots, args, mesh, first, mean, overlays);
-    if (remesh) {
-      MeshPictureOptions picture;
-      picture.draw_edges = true;
-      picture.point_radius = 0.0;
-      picture.title = std::filesystem::path(args.remesh).filename().string() + ": " +
-                      std::to_string(remesh->triangles.size()) + " triangles";
-      write_svg_file(std::filesystem::path(args.plots) / "remesh.svg",
-                     mesh_points_svg(*remesh, {}, nullptr, picture));
-    }
-    plots_ms = ms_since(t);
-    spdlog::info("plots written to {}", args.plots);
-  }
+  if (!args.plots.empty())
+    plots_ms = write_all_plots(args, mesh, runs.front(), mean, overlays, remesh);
   if (!args.json.empty()) {
-    json runs_json = json::array();
-    for (const RunResult& r : runs) runs_json.push_back(run_json(r));
-    json out = {
-        {"input", args.input},
-        {"samples", args.samples},
-        {"mesh_vertices", mesh.positions.size()},
-        {"mesh_triangles", mesh.triangles.size()},
-        {"options",
-         {{"feature_angle_deg", args.feature_angle},
-          {"geodesic", args.geodesic},
-          {"window_sigma", spectrum_options.window_sigma},
-          {"window_extent", spectrum_options.window_extent},
-          {"f_max", spectrum_options.f_max},
-          {"f_step", spectrum_options.f_step},
-          {"bin_width", spectrum_options.bin_width},
-          {"geodesic_edge_fraction", spectrum_options.geodesic_edge_fraction}}},
-        {"counts", {{"total", first.quality.count}, {"classes", class_counts(first.cloud)}}},
-        {"quality", quality_report_to_json(first.quality)},
-        {"runs", runs_json},
-        {"runs_mean", runs_mean(runs_json)},
-        {"spectrum",
-         {{"runs", mean.runs},
-          {"sources", mean.sources},
-          {"boundary_sources", mean.boundary_sources},
-          {"mean_neighbours", json_number(mean.mean_neighbours)},
-          {"reference_vertices", first.spectrum.reference_vertices},
-          {"summary", summary_json(s)},
-          {"frequency", numbers(mean.radial.frequency)},
-          {"raps", numbers(mean.radial.raps)},
-          {"anisotropy_db", numbers(mean.radial.anisotropy_db)}}},
-        {"pcf", {{"r", numbers(mean.pcf.r)}, {"g", numbers(mean.pcf.g)}}},
-        {"remesh", remesh_json},
-        {"timings_ms", {{"load", load_ms}, {"plots", plots_ms}, {"total", ms_since(start)}}},
-    };
-    std::ofstream f(args.json, std::ios::binary | std::ios::trunc);
-    if (!f) throw Error(ErrorCode::CannotCreateOutput, args.json + ": cannot create the file");
-    f << out.dump(1) << '\n';
-    f.close();
-    if (!f) throw Error(ErrorCode::Io, args.json + ": write error");
+    const AnalysisOutput output{.mesh = mesh,
+                                .spectrum_options = spectrum_options,
+                                .runs = runs,
+                                .mean = mean,
+                                .remesh_json = remesh_json,
+                                .load_ms = load_ms,
+                                .plots_ms = plots_ms,
+                                .total_ms = ms_since(start)};
+    write_json_file(args.json, analysis_json(args, output));
   }
   return 0;
 }

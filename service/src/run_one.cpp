@@ -132,6 +132,151 @@ class Watchdog {
   std::thread thread_;
 };
 
+/// The spec, when the file is a valid job: its timeout and outputs (run_job reports what is
+/// wrong with a bad one).
+std::optional<JobSpec> try_parse_job(FileSystem& fs, const ServiceConfig& config,
+                                     const std::string& job_path, const std::string& file_name) {
+  std::optional<JobSpec> spec;
+  try {
+    spec = parse_job(fs.read(job_path, config.job.json.max_bytes), file_name, config.job);
+  } catch (const std::exception&) {
+  }
+  return spec;
+}
+
+/// SIGTERM and SIGINT set g_stop, which the Watchdog and the wait for the lock obey.
+void install_stop_handlers() {
+  struct sigaction action {};
+  action.sa_handler = on_signal;
+  sigaction(SIGTERM, &action, nullptr);
+  sigaction(SIGINT, &action, nullptr);
+}
+
+/// One run of this job at a time: a second waits (for at most the job's timeout and a
+/// minute), then finds the first one's result. Null when it gave up (logged as job_stopped).
+std::unique_ptr<FileLock> lock_job(FileSystem& fs, EventLog& log, const ServiceConfig& config,
+                                   const std::string& job_id, const std::string& file_name,
+                                   double timeout_s) {
+  fs.make_dirs(config.output_root);
+  const std::string lock_path = join(config.output_root, "." + job_id + ".lock");
+  std::unique_ptr<FileLock> lock = fs.try_lock(lock_path);
+  if (!lock) {
+    log.info("job_locked", {{"job", file_name}, {"lock", lock_path}});
+    const auto give_up =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s + 60.0);
+    while (!lock && !g_stop.load() && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      lock = fs.try_lock(lock_path);
+    }
+    if (!lock) log.warn("job_stopped", {{"job", file_name}, {"reason", "locked by another run"}});
+  }
+  return lock;
+}
+
+/// Removes what killed runs of this job left behind: temp files next to its result (the
+/// default one) and next to its outputs (when the spec names them).
+void remove_stale_temp_files(FileSystem& fs, EventLog& log, const RunOneOptions& options,
+                             const std::optional<JobSpec>& spec, const std::string& result_path,
+                             const std::string& file_name) {
+  const ServiceConfig& config = options.config;
+  int swept = options.result.empty() ? sweep_temp_files(fs, result_path) : 0;
+  if (spec) {
+    swept += sweep_temp_files(fs, join(config.output_root, spec->samples_out));
+    if (!spec->mesh_out.empty())
+      swept += sweep_temp_files(fs, join(config.output_root, spec->mesh_out));
+  }
+  if (swept > 0) log.info("temp_files_removed", {{"job", file_name}, {"count", swept}});
+}
+
+/// Where and when the job runs, and how it is logged.
+struct RunSetting {
+  FileSystem& fs;
+  const ServiceConfig& config;
+  EventLog& log;
+  const std::string& job_path;
+  const std::string& file_name;
+  double timeout_s = 0.0;
+  const WorkerInfo& worker;
+  const Clock& clock;
+  double claimed = 0.0;
+};
+
+/// Runs the job under a Watchdog, logging its start, stages and progress; `timed_out` tells
+/// whether the watchdog stopped it at its timeout (else a cancelled run was stopped by a signal).
+JobRun run_watched(const RunSetting& s, bool& timed_out) {
+  std::atomic<bool> cancel{false}, watchdog_timed_out{false};
+  JobRun run;
+  {
+    Watchdog watchdog(s.timeout_s, cancel, watchdog_timed_out);
+    const JobContext context{
+        .fs = s.fs,
+        .config = s.config,
+        .worker = s.worker,
+        .clock = s.clock,
+        .cancel = CancelFlag{&cancel},
+        .spool_root = {},  // no spool: only the output root's free space counts
+        .on_stage =
+            [&](std::string_view stage, double ms) {
+              s.log.info("job_stage", {{"job", s.file_name}, {"stage", stage}, {"ms", ms}});
+            },
+        .on_progress =
+            [&](std::string_view line) {
+              s.log.info("job_progress", {{"job", s.file_name}, {"message", line}});
+            },
+    };
+    s.log.info("job_started", {{"job", s.file_name},
+                               {"path", s.job_path},
+                               {"threads", tbb::global_control::active_value(
+                                               tbb::global_control::max_allowed_parallelism)}});
+    run = run_job(context, s.job_path, s.file_name, 1, JobTimes{std::nullopt, s.claimed});
+  }
+  timed_out = watchdog_timed_out;
+  return run;
+}
+
+/// Turns a run the watchdog stopped at its timeout into a failed one with a timeout result.
+void fail_as_timed_out(JobRun& run, const RunSetting& s) {
+  const JobFailure failure{
+      FailureKind::Timeout,
+      s.file_name + ": stopped after limits.timeout_s = " + fmt::format("{}", s.timeout_s) + " s"};
+  run.disposition = Disposition::Failed;
+  run.failure = failure;
+  run.result = failure_result(run.job_id, failure, 1, s.worker, JobTimes{std::nullopt, s.claimed},
+                              s.claimed);
+}
+
+/// Commits the run's result (unless it was deferred) and logs the outcome; returns the exit code.
+int commit_run(FileSystem& fs, EventLog& log, const JobRun& run, const std::string& result_path,
+               const std::string& job_id, const std::string& file_name) {
+  if (run.disposition == Disposition::Deferred) {  // transient: no result, the task is retried
+    log.warn("job_deferred", {{"job", file_name},
+                              {"code", failure_code(run.failure->kind)},
+                              {"message", run.failure->message}});
+    return exit_code(run.failure->kind);
+  }
+  fs.make_dirs(parent_dir(result_path));
+  if (!fs.write_atomic(result_path, json_text(run.result), true)) {
+    // Not another run of this job (the lock), so another job's result (a shared --result),
+    // which committed_result reports; or a result of this job written without the lock.
+    if (const std::optional<nlohmann::json> old = committed_result(fs, result_path, job_id)) {
+      log.warn("result_exists", {{"job", file_name}, {"result", result_path}});
+      return committed_exit_code(*old);
+    }
+  }
+  if (run.failure) {
+    log.error("job_failed", {{"job", file_name},
+                             {"code", failure_code(run.failure->kind)},
+                             {"message", run.failure->message},
+                             {"result", result_path}});
+    return exit_code(run.failure->kind);
+  }
+  log.info("job_committed", {{"job", file_name},
+                             {"samples", run.samples},
+                             {"ms", run.result["timings_ms"].value("total", 0.0)},
+                             {"result", result_path}});
+  return 0;
+}
+
 }  // namespace
 
 long array_index(const std::optional<long>& flag) {
@@ -192,130 +337,45 @@ int run_one(const RunOneOptions& options) {
   PosixFileSystem fs;
   if (fs.kind(job_path) == EntryKind::Missing)
     throw Error(ErrorCode::InputMissing, "job file '" + job_path + "' does not exist");
-
-  // The spec, when the file is a valid job: its timeout and outputs (run_job below reports
-  // what is wrong with a bad one).
-  std::optional<JobSpec> spec;
-  try {
-    spec = parse_job(fs.read(job_path, config.job.json.max_bytes), file_name, config.job);
-  } catch (const std::exception&) {
-  }
+  const std::optional<JobSpec> spec = try_parse_job(fs, config, job_path, file_name);
   const std::string job_id =
       spec ? spec->job_id : job_id_from_file_name(file_name).value_or(file_name);
   const std::string result_path =
       options.result.empty() ? join(config.output_root, job_id + ".result.json") : options.result;
   const double timeout_s = spec ? spec->timeout_s : config.job.default_timeout_s;
+  install_stop_handlers();
 
-  struct sigaction action {};
-  action.sa_handler = on_signal;
-  sigaction(SIGTERM, &action, nullptr);
-  sigaction(SIGINT, &action, nullptr);
-
-  // One run of this job at a time: a second waits (for at most the job's timeout and a
-  // minute), then finds the first one's result.
-  fs.make_dirs(config.output_root);
-  const std::string lock_path = join(config.output_root, "." + job_id + ".lock");
-  std::unique_ptr<FileLock> lock = fs.try_lock(lock_path);
-  if (!lock) {
-    log.info("job_locked", {{"job", file_name}, {"lock", lock_path}});
-    const auto give_up =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s + 60.0);
-    while (!lock && !g_stop.load() && std::chrono::steady_clock::now() < give_up) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-      lock = fs.try_lock(lock_path);
-    }
-    if (!lock) {
-      log.warn("job_stopped", {{"job", file_name}, {"reason", "locked by another run"}});
-      return static_cast<int>(ErrorCode::Temporary);
-    }
-  }
-
+  const std::unique_ptr<FileLock> lock = lock_job(fs, log, config, job_id, file_name, timeout_s);
+  if (!lock) return static_cast<int>(ErrorCode::Temporary);
   if (const std::optional<nlohmann::json> old = committed_result(fs, result_path, job_id)) {
     log.info("already_committed", {{"job", file_name}, {"result", result_path}});
     return committed_exit_code(*old);
   }
-  int swept = options.result.empty() ? sweep_temp_files(fs, result_path) : 0;
-  if (spec) {
-    swept += sweep_temp_files(fs, join(config.output_root, spec->samples_out));
-    if (!spec->mesh_out.empty())
-      swept += sweep_temp_files(fs, join(config.output_root, spec->mesh_out));
-  }
-  if (swept > 0) log.info("temp_files_removed", {{"job", file_name}, {"count", swept}});
+  remove_stale_temp_files(fs, log, options, spec, result_path, file_name);
 
   std::optional<tbb::global_control> threads;  // `threads` of --config (0: every core)
   if (config.threads > 0)
     threads.emplace(tbb::global_control::max_allowed_parallelism,
                     static_cast<std::size_t>(config.threads));
-
   const WorkerInfo worker = this_worker("run-one-" + std::to_string(getpid()));
-  std::atomic<bool> cancel{false}, timed_out{false};
   const SystemClock clock;
-  const double claimed = clock.now();
-  JobRun run;
-  {
-    Watchdog watchdog(timeout_s, cancel, timed_out);
-    const JobContext context{
-        .fs = fs,
-        .config = config,
-        .worker = worker,
-        .clock = clock,
-        .cancel = CancelFlag{&cancel},
-        .spool_root = {},  // no spool: only the output root's free space counts
-        .on_stage =
-            [&](std::string_view stage, double ms) {
-              log.info("job_stage", {{"job", file_name}, {"stage", stage}, {"ms", ms}});
-            },
-        .on_progress =
-            [&](std::string_view line) {
-              log.info("job_progress", {{"job", file_name}, {"message", line}});
-            },
-    };
-    log.info("job_started", {{"job", file_name},
-                             {"path", job_path},
-                             {"threads", tbb::global_control::active_value(
-                                             tbb::global_control::max_allowed_parallelism)}});
-    run = run_job(context, job_path, file_name, 1, JobTimes{std::nullopt, claimed});
-  }
+  const RunSetting setting{.fs = fs,
+                           .config = config,
+                           .log = log,
+                           .job_path = job_path,
+                           .file_name = file_name,
+                           .timeout_s = timeout_s,
+                           .worker = worker,
+                           .clock = clock,
+                           .claimed = clock.now()};
+  bool timed_out = false;
+  JobRun run = run_watched(setting, timed_out);
   if (run.cancelled && !timed_out) {
     log.warn("job_stopped", {{"job", file_name}, {"reason", "signal"}});
     return static_cast<int>(ErrorCode::Temporary);
   }
-  if (run.cancelled) {
-    const JobFailure failure{
-        FailureKind::Timeout,
-        file_name + ": stopped after limits.timeout_s = " + fmt::format("{}", timeout_s) + " s"};
-    run.disposition = Disposition::Failed;
-    run.failure = failure;
-    run.result =
-        failure_result(run.job_id, failure, 1, worker, JobTimes{std::nullopt, claimed}, claimed);
-  }
-  if (run.disposition == Disposition::Deferred) {  // transient: no result, the task is retried
-    log.warn("job_deferred", {{"job", file_name},
-                              {"code", failure_code(run.failure->kind)},
-                              {"message", run.failure->message}});
-    return exit_code(run.failure->kind);
-  }
-  fs.make_dirs(parent_dir(result_path));
-  if (!fs.write_atomic(result_path, json_text(run.result), true)) {
-    // Not another run of this job (the lock), so another job's result (a shared --result),
-    // which committed_result reports; or a result of this job written without the lock.
-    if (const std::optional<nlohmann::json> old = committed_result(fs, result_path, job_id)) {
-      log.warn("result_exists", {{"job", file_name}, {"result", result_path}});
-      return committed_exit_code(*old);
-    }
-  }
-  if (run.failure) {
-    log.error("job_failed", {{"job", file_name},
-                             {"code", failure_code(run.failure->kind)},
-                             {"message", run.failure->message},
-                             {"result", result_path}});
-    return exit_code(run.failure->kind);
-  }
-  log.info("job_committed", {{"job", file_name},
-                             {"samples", run.samples},
-                             {"ms", run.result["timings_ms"].value("total", 0.0)},
-                             {"result", result_path}});
-  return 0;
+  if (run.cancelled) fail_as_timed_out(run, setting);
+  return commit_run(fs, log, run, result_path, job_id, file_name);
 }
 
 int run_one_command(RunOneOptions options, const std::function<ServiceConfig()>& load_config) {
