@@ -334,7 +334,7 @@ struct AnalysisOutput {
   double total_ms = 0.0;
 };
 
-/// The --json document. Long because it is one flat JSON literal, a field a line.
+/// The --json document: one flat JSON literal, a field a line.
 json analysis_json(const AnalyzeArgs& args, const AnalysisOutput& a) {
   const RunResult& first = a.runs.front();
   const SpectrumOptions& so = a.spectrum_options;
