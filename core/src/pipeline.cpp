@@ -164,6 +164,7 @@ SamplingMeshes build_meshes(const TriangleMesh& mesh, const PipelineOptions& opt
                                          .cancel = options.sampling.cancel});
     static_cast<void>(reorder_along_z_curve(out.vote->mesh, h_vote));  // see run_pipeline
   }
+  sub_options.source_from_bisection = vote_first && out.vote->from_bisection;
   out.sub = subdivide_midpoint(vote_first ? out.vote->mesh : mesh, sub_options);
   return out;
 }

@@ -341,27 +341,35 @@ double share_longer_than(const TriangleMesh& mesh, double h) {
 constexpr double kUniformShare = 0.83;
 
 /// Auto mode: longest-edge-first bisection to 2h (sequential: its order numbers the vertices),
-/// then the last octave to h as one parallel uniform 1-to-4 split where nearly every edge needs
-/// it, else bisection. That split makes 3/4 of the vertices in a fraction of the time (FANDISK
-/// N = 20,000, vote mesh to M_sub: 87 ms against 578 ms). Deterministic for any thread count.
-void subdivide_auto(const TriangleMesh& mesh, double h, std::size_t max_vertices,
-                    const CancelFlag& cancel, SubdividedMesh& result) {
+/// then the last octave to h as one parallel uniform 1-to-4 split where the mesh was mostly made
+/// by splits (SubdividedMesh::from_bisection) and nearly every edge needs it, else bisection. That
+/// split makes 3/4 of the vertices in a fraction of the time (FANDISK N = 20,000, vote mesh to
+/// M_sub: 87 ms against 578 ms). Deterministic for any thread count.
+void subdivide_auto(const TriangleMesh& mesh, const SubdivisionOptions& options,
+                    SubdividedMesh& result) {
+  const double h = options.max_edge_length;
   const TriangleMesh* coarse = &mesh;
   if (longest_edge(mesh) > 2.0 * h) {
-    subdivide_to_length(mesh, 2.0 * h, max_vertices, cancel, result);
+    subdivide_to_length(mesh, 2.0 * h, options.max_vertices, options.cancel, result);
     coarse = &result.mesh;
   }
-  if (share_longer_than(*coarse, h) >= kUniformShare) {
-    TriangleMesh fine = split_one_to_four(*coarse, max_vertices, cancel, result.parents);
+  const auto made_by_splits = [&](std::size_t vertices) {
+    return options.source_from_bisection || vertices >= 4 * mesh.positions.size();
+  };
+  if (made_by_splits(coarse->positions.size()) && share_longer_than(*coarse, h) >= kUniformShare) {
+    TriangleMesh fine =
+        split_one_to_four(*coarse, options.max_vertices, options.cancel, result.parents);
     result.mesh = std::move(fine);
     result.longest_edge = longest_edge(result.mesh);
+    result.from_bisection = true;
     return;
   }
   SubdividedMesh rest;
-  subdivide_to_length(*coarse, h, max_vertices, cancel, rest);
+  subdivide_to_length(*coarse, h, options.max_vertices, options.cancel, rest);
   result.parents.insert(result.parents.end(), rest.parents.begin(), rest.parents.end());
   result.mesh = std::move(rest.mesh);
   result.longest_edge = rest.longest_edge;
+  result.from_bisection = made_by_splits(result.mesh.positions.size());
 }
 
 }  // namespace
@@ -371,7 +379,7 @@ SubdividedMesh subdivide_midpoint(const TriangleMesh& mesh, const SubdivisionOpt
   if (options.mode == SubdivisionMode::Auto) {
     if (!(options.max_edge_length > 0.0) || !std::isfinite(options.max_edge_length))
       throw Error(ErrorCode::Usage, "subdivision: max_edge_length must be a positive length");
-    subdivide_auto(mesh, options.max_edge_length, options.max_vertices, options.cancel, result);
+    subdivide_auto(mesh, options, result);
   } else {
     if (options.levels < 0) throw Error(ErrorCode::Usage, "subdivision levels must be >= 0");
     for (int k = 0; k < options.levels; ++k)
