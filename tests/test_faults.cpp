@@ -539,7 +539,10 @@ TEST(InjectedIo, AFailedOutputWriteOrFsyncIsNeverTrustedAndTheRetryRewritesTheFi
   REQUIRE_LIBFIU();
   ServiceHarness h("faults-fiu");
   h.generate_mesh("cube", "cube.ply");
-  constexpr std::size_t kN = 1000;
+  // The fault is armed from outside (fiu-ctrl) after "job_started", so the job must outlast the
+  // arming by far: ~1 s of sampling (N = 1000 took ~60 ms, and under CI load the write came
+  // before the arming).
+  constexpr std::size_t kN = 10000;
   const std::string reference = reference_samples(h, "cube.ply", kN, 9);
   // Between "job_started" and the output write, the only fsync/write calls are the job's own
   // (quiet_config), and the output folders exist already (creating one would fsync its parent
