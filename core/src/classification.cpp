@@ -25,16 +25,6 @@ struct FaceData {
   std::vector<double> areas;
 };
 
-/// Twice the area times the unit normal of triangle f.
-Vec3 area_normal(const TriangleMesh& mesh, std::size_t f) {
-  const auto& [a, b, c] = mesh.triangles[f];
-  return (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
-}
-
-Vec3 unit_normal(const Vec3& area_normal, double norm) {
-  return norm > 0.0 ? Vec3(area_normal / norm) : Vec3::Zero();
-}
-
 /// Without centroids (M_sub: its searches gather vertices only) a third less memory.
 FaceData face_data(const TriangleMesh& mesh, bool with_centroids = true) {
   FaceData d;
@@ -44,14 +34,14 @@ FaceData face_data(const TriangleMesh& mesh, bool with_centroids = true) {
   d.areas.resize(nf);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 4096), [&](const auto& r) {
     for (std::size_t f = r.begin(); f != r.end(); ++f) {
-      const Vec3 cross = area_normal(mesh, f);
+      const auto& [a, b, c] = mesh.triangles[f];
+      const Vec3 cross =
+          (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
       const double norm = cross.norm();
       d.areas[f] = 0.5 * norm;
-      d.normals[f] = unit_normal(cross, norm);
-      if (with_centroids) {
-        const auto& [a, b, c] = mesh.triangles[f];
+      d.normals[f] = norm > 0.0 ? Vec3(cross / norm) : Vec3::Zero();
+      if (with_centroids)
         d.centroids[f] = (mesh.positions[a] + mesh.positions[b] + mesh.positions[c]) / 3.0;
-      }
     }
   });
   return d;
@@ -159,10 +149,7 @@ std::vector<std::uint8_t> bend_vertices(const VertexAdjacency& adjacency, const 
 /// 32 B per face, ~64 B per vertex at the classification's memory peak).
 std::vector<std::uint8_t> bend_vertices(const TriangleMesh& mesh,
                                         const VertexAdjacency& adjacency) {
-  return bend_vertices_by(adjacency, [&](Index f) {
-    const Vec3 cross = area_normal(mesh, f);
-    return unit_normal(cross, cross.norm());
-  });
+  return bend_vertices_by(adjacency, [&](Index f) { return triangle_normal(mesh, f); });
 }
 
 /// Answers "is there a bend vertex within sigma of p?" conservatively (it may say yes when the
