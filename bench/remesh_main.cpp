@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // bluenoise-remesh: one JSON line on stdout.
 //   bluenoise-remesh sample INPUT -n N [-o REMESH.off] [--seed S] [--threads T] [--relax K]
+//                   [--remesh exact|quality]
 //       samples + triangulates INPUT (sample_file with triangulate = true): stage times,
 //       triangulation counts and the remesh measures (the report's JSON, report_json.h).
 //   bluenoise-remesh measure INPUT REMESH
@@ -46,6 +47,9 @@ int run(int argc, char** argv) {
                      "TriangulationOptions::max_flip_dihedral_deg");
   int relax = 0;
   sample->add_option("--relax", relax, "TriangulationOptions::relax_iterations");
+  std::string mode = "exact";
+  sample->add_option("--remesh", mode, "PipelineOptions::remesh_mode")
+      ->check(CLI::IsMember({"exact", "quality"}));
   bool add_vertices = bluenoise::TriangulationOptions{}.add_vertices;
   sample->add_option("--add-vertices", add_vertices, "TriangulationOptions::add_vertices (0/1)");
   auto* measure = app.add_subcommand("measure", "measure REMESH against INPUT");
@@ -66,6 +70,8 @@ int run(int argc, char** argv) {
     options.triangulation.max_flip_dihedral_deg = flip_dihedral;
     options.triangulation.relax_iterations = relax;
     options.triangulation.add_vertices = add_vertices;
+    options.remesh_mode =
+        mode == "quality" ? bluenoise::RemeshMode::Quality : bluenoise::RemeshMode::Exact;
     options.on_stage = [](std::string_view stage, double ms) {
       std::cerr << "bluenoise-remesh: " << stage << " " << ms << " ms\n" << std::flush;
     };

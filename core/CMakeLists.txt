@@ -32,6 +32,7 @@ add_library(bluenoise_core
   src/remesh/labelling.cpp
   src/remesh/relax.cpp
   src/remesh/repair.cpp
+  src/remesh/snap.cpp
   src/remesh/triangulate.cpp
   src/remesh/verify.cpp
 )

@@ -7,6 +7,7 @@
 
 #include "bluenoise/analysis.h"
 #include "bluenoise/mesh_io.h"
+#include "bluenoise/pipeline.h"
 #include "cli_runner.h"
 #include "test_support.h"
 
@@ -132,6 +133,18 @@ TEST_F(Cli, RelaxMovesSmoothRemeshVerticesKeepsTheSamplesAndIsReported) {
   EXPECT_NE(a.mesh.positions, b.mesh.positions);
 }
 
+TEST_F(Cli, RemeshQualityIsReportedAndRelaxesByDefault) {
+  const auto report = dir_ / "quality.json";
+  sample("--seed 3 --mesh-out " + quoted(dir_ / "q.ply") + " --remesh quality --report " +
+             quoted(report),
+         "sq.ply");
+  const auto q = nlohmann::json::parse(read_file(report));
+  EXPECT_EQ(q["triangulation"]["mode"], "quality");
+  EXPECT_EQ(q["triangulation"]["relax_iterations"], kQualityRelaxIterations);
+  EXPECT_EQ(q["remesh"]["meets_guarantees"], true);
+  EXPECT_GT(q["triangulation"]["relaxed_vertices"].get<int>(), 100);
+}
+
 TEST_F(Cli, MeshOutErrorsAreUsageErrorsAndWriteNothing) {
   const auto out = dir_ / "x.ply";
   auto r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) +
@@ -158,6 +171,10 @@ TEST_F(Cli, MeshOutErrorsAreUsageErrorsAndWriteNothing) {
   r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) + " --mesh-out " +
                     quoted(dir_ / "remesh.ply") + " --relax 101");
   EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
+  r = run_bluenoise("sample " + quoted(bracket_) + " -n 400 -o " + quoted(out) +
+                    " --remesh quality");
+  EXPECT_EQ(r.exit_code, 64) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("--mesh-out"), std::string::npos) << r.stderr_text;
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 

@@ -275,7 +275,16 @@ std::vector<BadCase> bad_cases() {
        "outputs.ascii must be true or false, not \"yes\""},
       {"outputs.ascii 1", job_with("/outputs/ascii", 1), B, "outputs.ascii must be true or false"},
       {"outputs unknown key", job_with("/outputs/report", "out/report.json"), B,
-       "unknown key 'report' in outputs (allowed: samples, mesh, mesh_relax, ascii)"},
+       "unknown key 'report' in outputs (allowed: samples, mesh, mesh_relax, mesh_mode, ascii)"},
+      {"outputs.mesh_mode without mesh", job_with("/outputs/mesh_mode", "quality"), B,
+       "outputs.mesh_mode shapes the remesh: it needs outputs.mesh"},
+      {"outputs.mesh_mode unknown",
+       job_with("/outputs",
+                {{"samples", "out/s.ply"}, {"mesh", "out/r.ply"}, {"mesh_mode", "pretty"}}),
+       B, "outputs.mesh_mode must be"},
+      {"outputs.mesh_mode number",
+       job_with("/outputs", {{"samples", "out/s.ply"}, {"mesh", "out/r.ply"}, {"mesh_mode", 1}}), B,
+       "outputs.mesh_mode must be"},
       {"outputs.mesh_relax without mesh", job_with("/outputs/mesh_relax", 5), B,
        "outputs.mesh_relax shapes the remesh: it needs outputs.mesh"},
       {"outputs.mesh_relax 101",
@@ -574,6 +583,13 @@ TEST(JobParse, PipelineOptionsFollowTheJob) {
       "job-1.json", JobLimits{});
   EXPECT_EQ(relaxed.mesh_relax, 5);
   EXPECT_EQ(pipeline_options(relaxed).triangulation.relax_iterations, 5);
+  EXPECT_EQ(pipeline_options(relaxed).remesh_mode, RemeshMode::Exact);
+  const JobSpec quality = parse_job(
+      job_with("/outputs",
+               {{"samples", "out/s.ply"}, {"mesh", "out/r.ply"}, {"mesh_mode", "quality"}}),
+      "job-1.json", JobLimits{});
+  EXPECT_TRUE(quality.mesh_quality);
+  EXPECT_EQ(pipeline_options(quality).remesh_mode, RemeshMode::Quality);
 }
 
 TEST(SamplingRequest, OutputProblemsAreFoundInOneOrderForEveryFrontEnd) {
@@ -587,6 +603,10 @@ TEST(SamplingRequest, OutputProblemsAreFoundInOneOrderForEveryFrontEnd) {
   EXPECT_EQ(problem("s.ply", "", 0), OutputProblem::None);
   EXPECT_EQ(problem("s.ply", "r.OFF", 3), OutputProblem::None);
   EXPECT_EQ(problem("s.ply", "", 1), OutputProblem::RelaxWithoutMesh);
+  SamplingRequest quality_alone;
+  quality_alone.samples_out = "s.ply";
+  quality_alone.mesh_quality = true;
+  EXPECT_EQ(output_problem(quality_alone), OutputProblem::ModeWithoutMesh);
   EXPECT_EQ(problem("s.ply", "r.stl", 0), OutputProblem::MeshFormat);
   EXPECT_EQ(problem("s.txt", "s.txt", 0), OutputProblem::MeshFormat) << "the format first";
   EXPECT_EQ(problem("out/s.ply", "out/s.ply", 2), OutputProblem::MeshIsSamples);

@@ -681,8 +681,12 @@ TEST(Reliability, InstancesStartedAtTheSameMomentAllKeepServing) {
     const bool settled = poll_until([&] { return terminal_count(h) >= 6 * (round + 1); }, 20);
     std::string lost;
     for (std::size_t i = 0; i < fleet.size(); ++i) {
-      if (!fleet.process(i).alive() || !entry_exists(h.dir("claimed/" + fleet.id(i))))
-        lost += " " + fleet.id(i);
+      if (!fleet.process(i).alive()) {
+        const std::optional<int> code = fleet.process(i).exit_code();
+        lost += " " + fleet.id(i) + " (exited: " + (code ? std::to_string(*code) : "?") + ")";
+      } else if (!entry_exists(h.dir("claimed/" + fleet.id(i)))) {
+        lost += " " + fleet.id(i) + " (no claimed/ folder)";
+      }
     }
     EXPECT_TRUE(settled) << h.spool_summary();
     EXPECT_EQ(lost, "") << "round " << round

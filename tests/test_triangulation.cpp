@@ -92,9 +92,17 @@ void expect_guarantees(const TriangleMesh& input, const PipelineResult& r) {
   // The samples, then the vertices the remesh added (each at an M_sub vertex, radius 0).
   EXPECT_EQ(out.positions.size(), r.samples.size() + r.report.triangulation->added_vertices);
   const bool relaxed = r.report.options.triangulation.relax_iterations > 0;
+  const bool snapped = r.report.options.triangulation.snap_to_features;
   for (std::size_t i = 0; i < r.samples.size(); ++i) {
-    // Relaxation moves only smooth samples; otherwise vertex i is sample i.
+    // Relaxation moves only smooth samples; otherwise vertex i is sample i, or, in quality
+    // mode, a feature sample moved at most kSnapRings edges of M_sub onto the crease line.
     if (relaxed && r.samples.classes[i] == VertexClass::Smooth) continue;
+    if (snapped) {
+      ASSERT_LE((out.positions[i] - r.samples.positions[i]).norm(),
+                kSnapRings * r.report.subdivided_longest_edge + 1e-12)
+          << "vertex " << i << " moved too far from sample " << i;
+      continue;
+    }
     ASSERT_EQ(out.positions[i], r.samples.positions[i]) << "vertex " << i << " is not sample " << i;
   }
   ASSERT_EQ(r.remesh_vertices.size(), out.positions.size());
@@ -351,6 +359,87 @@ TEST(Relaxation, CubeVerticesStayOnTheFacesAndTheEdgesAndCornersDoNotMove) {
   }
 }
 
+PipelineOptions quality_options(std::size_t n) {
+  PipelineOptions options = remesh_options(n);
+  options.remesh_mode = RemeshMode::Quality;
+  return options;
+}
+
+/// Smallest angle of each triangle in degrees, computed here (not by measure_remesh).
+std::vector<double> smallest_angles(const TriangleMesh& m) {
+  std::vector<double> out;
+  for (const auto& t : m.triangles) {
+    double smallest = 180.0;
+    for (int i = 0; i < 3; ++i) {
+      const Vec3 u = m.positions[t[(i + 1) % 3]] - m.positions[t[i]];
+      const Vec3 v = m.positions[t[(i + 2) % 3]] - m.positions[t[i]];
+      smallest = std::min(smallest, std::atan2(u.cross(v).norm(), u.dot(v)) * 180.0 / M_PI);
+    }
+    out.push_back(smallest);
+  }
+  return out;
+}
+
+double share_below(const std::vector<double>& values, double bound) {
+  return static_cast<double>(
+             std::count_if(values.begin(), values.end(), [&](double a) { return a < bound; })) /
+         static_cast<double>(values.size());
+}
+
+class QualityShapeRemesh : public ::testing::TestWithParam<ShapeCase> {};
+
+// Quality mode against the exact mode on the same shape: the guarantees, and triangles whose
+// smallest angles are better, counted here from the positions.
+TEST_P(QualityShapeRemesh, KeepsTheGuaranteesWithFewerThinTriangles) {
+  const auto& [shape, n] = GetParam();
+  const TriangleMesh mesh = make_shape(shape);
+  const PipelineResult exact = sample_mesh(mesh, remesh_options(n));
+  const PipelineResult r = sample_mesh(mesh, quality_options(n));
+  SCOPED_TRACE(shape + " N=" + std::to_string(n));
+  expect_guarantees(mesh, r);
+  ASSERT_TRUE(exact.remesh && r.remesh);
+  EXPECT_EQ(r.report.options.triangulation.relax_iterations, kQualityRelaxIterations);
+  const std::vector<double> a = smallest_angles(*r.remesh), a0 = smallest_angles(*exact.remesh);
+  // Fewer triangles under 30 degrees; the single smallest angle is not always larger (the
+  // bracket's chamfer strips: 9.7 against 11.1 degrees at N = 1500).
+  EXPECT_LE(share_below(a, 30.0), share_below(a0, 30.0));
+  EXPECT_GE(r.report.remesh->quality_mean, exact.report.remesh->quality_mean);
+  // Every corner stays a sample and a vertex.
+  EXPECT_EQ(r.report.sample_classes[0], exact.report.sample_classes[0]);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, QualityShapeRemesh,
+                         ::testing::Values(ShapeCase{"cube", 1000}, ShapeCase{"bracket", 1500},
+                                           ShapeCase{"plate5", 1500}, ShapeCase{"torus", 2000}),
+                         [](const ::testing::TestParamInfo<ShapeCase>& c) {
+                           return c.param.shape + "_" + std::to_string(c.param.n);
+                         });
+
+TEST(QualityRemesh, CubeFeatureVerticesLieOnItsEdgesAndTheTrianglesAreWellShaped) {
+  const PipelineResult r = sample_mesh(make_cube(1.0), quality_options(1000));
+  ASSERT_TRUE(r.remesh.has_value());
+  const auto& p = r.remesh->positions;
+  auto faces_on = [](const Vec3& x) {
+    return (std::abs(std::abs(x.x()) - 0.5) < 1e-9) + (std::abs(std::abs(x.y()) - 0.5) < 1e-9) +
+           (std::abs(std::abs(x.z()) - 0.5) < 1e-9);
+  };
+  std::size_t corners = 0;
+  for (std::size_t i = 0; i < r.samples.size(); ++i) {
+    const VertexClass c = r.samples.classes[i];
+    if (c == VertexClass::Smooth) continue;
+    // The snap put every crease sample on a cube edge (two faces), every corner on a corner.
+    EXPECT_GE(faces_on(p[i]), 2) << "feature vertex " << i << " is off the cube's edges";
+    corners += c == VertexClass::Corner && faces_on(p[i]) == 3;
+  }
+  EXPECT_EQ(corners, 8u);
+  const std::vector<double> a = smallest_angles(*r.remesh);
+  EXPECT_GE(*std::min_element(a.begin(), a.end()), 20.0);
+  EXPECT_LT(share_below(a, 30.0), 0.02);
+  const PipelineResult again = sample_mesh(make_cube(1.0), quality_options(1000));
+  EXPECT_EQ(again.remesh->positions, r.remesh->positions);
+  EXPECT_EQ(again.remesh->triangles, r.remesh->triangles);
+}
+
 TEST(Relaxation, SameSeedSameRelaxedRemeshAndZeroPassesIsTheUnrelaxedOne) {
   const TriangleMesh mesh = make_shape("plate2");
   const PipelineResult a = sample_mesh(mesh, relaxed_options(600, 3));
@@ -505,6 +594,23 @@ TEST(Relaxation, FandiskAtThousandKeepsItsCreasesAndImprovesTheTriangles) {
   EXPECT_GT(q.angle_min_deg, q0.angle_min_deg);
   EXPECT_LT(q.angle_below_30_percent, q0.angle_below_30_percent);
   EXPECT_LE(q.hausdorff_percent, q0.hausdorff_percent * 1.1);
+}
+
+// The figures of docs/remesh.md ("Modes") with margins: the exact mode's thin triangles along
+// FANDISK's creases come from crease samples twice as dense as their neighbours and off the
+// crease line; quality mode removes both.
+TEST(QualityRemesh, FandiskAtThousandHasNoTriangleUnderTwentyDegrees) {
+  BLUENOISE_REQUIRE_SHARED_MESHES();
+  const auto path = shared_mesh("fandisk.obj");
+  const TriangleMesh input = repair_mesh(read_mesh(path).mesh, "fandisk.obj", {}).mesh;
+  const PipelineResult r = sample_file(path, quality_options(1000));
+  expect_guarantees(input, r);
+  const std::vector<double> a = smallest_angles(*r.remesh);
+  EXPECT_GE(*std::min_element(a.begin(), a.end()), 20.0);
+  EXPECT_LT(share_below(a, 30.0), 0.02);
+  EXPECT_GT(r.report.remesh->quality_mean, 0.84);
+  EXPECT_EQ(r.report.sample_classes[0], 22u);  // FANDISK's 22 corners
+  EXPECT_LT(r.report.remesh->hausdorff_percent, 1.5);
 }
 
 TEST(Triangulation, BeetleWithTwentyOneHolesRemeshesAtTwoThousand) {

@@ -129,6 +129,12 @@ PipelineOptions resolved(const PipelineOptions& requested, double area) {
     options.sampling.alpha =
         options.features == FeatureMode::Uniform ? kDefaultUniformAlpha : kDefaultAlpha;
   options.classification.cancel = options.sampling.cancel;
+  if (options.triangulate && options.remesh_mode == RemeshMode::Quality) {
+    options.sampling.c[static_cast<std::size_t>(VertexClass::Sharp)] = 0.0;
+    options.triangulation.snap_to_features = true;
+    if (options.triangulation.relax_iterations == 0)
+      options.triangulation.relax_iterations = kQualityRelaxIterations;
+  }
   if (!(options.classification.r_min > 0.0))
     options.classification.r_min =
         minimum_radius(area, options.sampling.target_samples, options.sampling.alpha);
@@ -311,6 +317,7 @@ PipelineResult sample_file(const std::filesystem::path& input, const PipelineOpt
 const char* to_string(Geodesic g) { return g == Geodesic::Dijkstra ? "dijkstra" : "fmm"; }
 const char* to_string(CountMode c) { return c == CountMode::Exact ? "exact" : "approximate"; }
 const char* to_string(FeatureMode f) { return f == FeatureMode::Classify ? "classify" : "uniform"; }
+const char* to_string(RemeshMode m) { return m == RemeshMode::Quality ? "quality" : "exact"; }
 const char* to_string(VertexClass c) {
   switch (c) {
     case VertexClass::Corner:

@@ -37,6 +37,7 @@ struct SampleArgs {
   std::string output;
   std::string mesh_out;  ///< --mesh-out: the triangulation of the samples (docs/design.md §2.7)
   int relax = 0;         ///< --relax: relaxation passes of the remesh (0: vertices = samples)
+  std::string remesh = "exact";  ///< --remesh: exact or quality
   std::uint64_t seed = 0;
   bool exact = false;
   bool uniform = false;
@@ -77,6 +78,7 @@ service::SamplingRequest sampling_request(const SampleArgs& args) {
   request.samples_out = args.output;
   request.mesh_out = args.mesh_out;
   request.mesh_relax = args.relax;
+  request.mesh_quality = args.remesh == "quality";
   switch (service::output_problem(request)) {
     case service::OutputProblem::None:
       break;
@@ -87,6 +89,8 @@ service::SamplingRequest sampling_request(const SampleArgs& args) {
       throw Error(ErrorCode::Usage, "--mesh-out must differ from -o ('" + args.output + "')");
     case service::OutputProblem::RelaxWithoutMesh:
       throw Error(ErrorCode::Usage, "--relax shapes the remesh: it needs --mesh-out");
+    case service::OutputProblem::ModeWithoutMesh:
+      throw Error(ErrorCode::Usage, "--remesh quality shapes the remesh: it needs --mesh-out");
   }
   return request;
 }
@@ -218,6 +222,12 @@ int run_command_line(int argc, char** argv) {
                    "Relax the remesh K times along the surface (0: its vertices are the samples; "
                    "creases, boundaries and corners never move)")
       ->check(CLI::Range(0, kMaxRelaxIterations));
+  sample_cmd
+      ->add_option("--remesh", sample.remesh,
+                   "With --mesh-out: exact (default: every vertex a sample) or quality (creases "
+                   "sampled at the smooth spacing, feature samples on the crease line, relaxed "
+                   "5 times unless --relax K; docs/remesh.md)")
+      ->check(CLI::IsMember({"exact", "quality"}));
   sample_cmd->add_option("--report", sample.report, "Write a JSON report here");
   sample_cmd->add_option("--geodesic", sample.geodesic, "Geodesic distance")
       ->check(CLI::IsMember({"dijkstra", "fmm"}));

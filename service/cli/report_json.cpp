@@ -36,6 +36,7 @@ nlohmann::json triangulation_stats_to_json(const TriangulationStats& s) {
           {"insertion_rounds", s.insertion_rounds},
           {"flips", s.flips},
           {"feature_edges", s.feature_edges},
+          {"snapped_samples", s.snapped_samples},
           {"relaxed_vertices", s.relaxed_vertices},
           {"relax_rejected", s.relax_rejected},
           {"relax_dropped", s.relax_dropped}};
@@ -142,6 +143,7 @@ nlohmann::json report_to_json(const SamplingReport& r) {
   if (r.triangulation) {
     report["triangulation"] = triangulation_stats_to_json(*r.triangulation);
     report["triangulation"]["relax_iterations"] = o.triangulation.relax_iterations;
+    report["triangulation"]["mode"] = to_string(o.remesh_mode);
   }
   return report;
 }

@@ -189,13 +189,15 @@ void check_outputs(const ObjectReader& outputs, const JobSpec& job) {
       outputs.fail("mesh", "must differ from outputs.samples");
     case OutputProblem::RelaxWithoutMesh:
       outputs.fail("mesh_relax", "shapes the remesh: it needs outputs.mesh");
+    case OutputProblem::ModeWithoutMesh:
+      outputs.fail("mesh_mode", "shapes the remesh: it needs outputs.mesh");
   }
 }
 
 /// The "outputs" object: the samples' path, the optional remesh and the file format.
 void read_outputs(const ObjectReader& top, const std::string& source, JobSpec& job) {
   const ObjectReader outputs = top.object("outputs");
-  outputs.allow_only({"samples", "mesh", "mesh_relax", "ascii"});
+  outputs.allow_only({"samples", "mesh", "mesh_relax", "mesh_mode", "ascii"});
   job.samples_out = outputs.string("samples");
   check_relative_path(job.samples_out, source, "outputs.samples");
   check_output_name_lengths(job.samples_out, source, "outputs.samples");
@@ -210,6 +212,8 @@ void read_outputs(const ObjectReader& top, const std::string& source, JobSpec& j
   }
   job.mesh_relax =
       static_cast<int>(outputs.optional_integer("mesh_relax", 0, kMaxRelaxIterations).value_or(0));
+  job.mesh_quality =
+      outputs.optional_enum("mesh_mode", {"exact", "quality"}).value_or("exact") == "quality";
   check_outputs(outputs, job);
   job.ascii = outputs.optional_bool("ascii").value_or(false);
 }

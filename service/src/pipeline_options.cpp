@@ -8,8 +8,10 @@
 namespace bluenoise::service {
 
 OutputProblem output_problem(const SamplingRequest& request) {
-  if (request.mesh_out.empty())
-    return request.mesh_relax > 0 ? OutputProblem::RelaxWithoutMesh : OutputProblem::None;
+  if (request.mesh_out.empty()) {
+    if (request.mesh_relax > 0) return OutputProblem::RelaxWithoutMesh;
+    return request.mesh_quality ? OutputProblem::ModeWithoutMesh : OutputProblem::None;
+  }
   if (!output_mesh_format(request.mesh_out)) return OutputProblem::MeshFormat;
   if (std::filesystem::path(request.mesh_out) == std::filesystem::path(request.samples_out))
     return OutputProblem::MeshIsSamples;
@@ -35,6 +37,7 @@ PipelineOptions pipeline_options(const SamplingRequest& request, CancelFlag canc
   }
   options.triangulate = !request.mesh_out.empty();
   options.triangulation.relax_iterations = request.mesh_relax;
+  options.remesh_mode = request.mesh_quality ? RemeshMode::Quality : RemeshMode::Exact;
   return options;
 }
 

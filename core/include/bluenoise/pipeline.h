@@ -30,6 +30,17 @@ namespace bluenoise {
 /// rho >= 0.75 there; corners and crease gaps hold at every fraction measured.
 inline constexpr double kAutoEdgeFraction = 0.5;
 
+/// What the remesh (`triangulate`) puts first (docs/remesh.md, "Modes").
+enum class RemeshMode {
+  Exact,    ///< every remesh vertex is a sample, at the sample (the paper's step 4)
+  Quality,  ///< triangle quality first: creases sampled at the smooth spacing, feature samples
+            ///< moved onto the crease line, kQualityRelaxIterations relaxation passes
+};
+
+/// Relaxation passes of RemeshMode::Quality when triangulation.relax_iterations is 0 (the gain
+/// of relaxation stops after about 5: bench/results/triangulation.md).
+inline constexpr int kQualityRelaxIterations = 5;
+
 enum class FeatureMode {
   Classify,  ///< normal tensor voting, adaptive radius (the paper)
   Uniform,   ///< no classification: every vertex smooth, constant radius 2 R_min
@@ -51,6 +62,10 @@ struct PipelineOptions {
   /// the vertices the triangulation adds, sample_mesh throws Error(Usage) saying why and
   /// naming an estimated count that works (see triangulation.h); it never samples again.
   bool triangulate = false;
+  /// With triangulate. Quality also changes the samples: crease samples get the radius of
+  /// flat smooth ones (sampling.c for the sharp class 0, so R = 2 R_min), about twice the
+  /// paper's crease density, which made thin triangles along every crease.
+  RemeshMode remesh_mode = RemeshMode::Exact;
   TriangulationOptions triangulation;
   RemeshMeasureOptions remesh_measure;
   /// Called after each stage with its name ("load", "repair", "subdivide", "classify",
@@ -162,6 +177,7 @@ struct SamplingMeshes {
 [[nodiscard]] const char* to_string(Geodesic g);
 [[nodiscard]] const char* to_string(CountMode c);
 [[nodiscard]] const char* to_string(FeatureMode f);
+[[nodiscard]] const char* to_string(RemeshMode m);
 [[nodiscard]] const char* to_string(VertexClass c);
 [[nodiscard]] const char* to_string(MeshFormat f);
 

@@ -50,6 +50,12 @@
 //   degrees), is undone. Crease, boundary, corner and sharp samples stay where they are, so
 //   the features are kept exactly; the relaxed mesh is verified like the unrelaxed one, and
 //   dropped (relax_dropped) if it fails a check.
+// - Quality mode (snap_to_features, set by PipelineOptions::remesh_mode = Quality): a subdivided
+//   crease is classified as a band two or three M_sub vertices wide and dart throwing may take
+//   any vertex of it, but the remesh's creases follow the feature graph; a feature sample beside
+//   the graph is then joined to the chain by a flat triangle. Before labelling, each such sample
+//   moves to the nearest graph vertex within kSnapRings rings that is not a sample
+//   (docs/remesh.md, "Modes").
 // - Cost: the two labelling sweeps are label-correcting Dijkstra with a bucket queue, linear in
 //   practice; M_sub's topology is counted from its adjacency, not with topology_stats().
 // - Verification, always, at the end: every sample is a vertex; edge- and vertex-manifold;
@@ -102,6 +108,10 @@ inline constexpr int kMaxRelaxIterations = 100;
 /// samples are too few and the triangulation fails with an estimate of the count that works.
 inline constexpr std::size_t kMinAddedVertices = 64;
 
+/// With snap_to_features: how many rings of M_sub around a feature sample are searched for the
+/// crease line (a subdivided crease is classified as a band two or three vertices wide).
+inline constexpr int kSnapRings = 2;
+
 struct TriangulationOptions {
   /// Crease edges of M_sub: dihedral angle (between face normals) at least this, in degrees,
   /// with both endpoints classified sharp or corner. 25 is just under the classifier's sharp
@@ -119,6 +129,9 @@ struct TriangulationOptions {
   double max_boundary_gap = 0.0;
   /// Rounds of "split the bad cells, label again" before giving up (each is one labelling).
   int max_insertion_rounds = 8;
+  /// Move each feature sample that is off the crease line onto it (see "Quality mode" above)
+  /// before labelling: vertex i is then within kSnapRings M_sub edges of sample i.
+  bool snap_to_features = false;
   /// Passes of tangential relaxation after the flips (0: off, vertex i stays at sample i).
   /// Moves the smooth vertices that are on no crease or boundary edge and lie on M_sub.
   int relax_iterations = 0;
@@ -146,6 +159,7 @@ struct TriangulationStats {
   int insertion_rounds = 0;                 ///< rounds of "split the bad cells, label again"
   std::size_t flips = 0;                    ///< edge flips done by the quality pass
   std::size_t feature_edges = 0;            ///< output edges that follow a crease or a boundary
+  std::size_t snapped_samples = 0;          ///< feature samples moved onto the crease line
   std::size_t relaxed_vertices = 0;         ///< vertices the relaxation moved off their sample
   std::size_t relax_rejected = 0;           ///< relaxation moves undone (a fold or a worse angle)
   bool relax_dropped = false;  ///< the relaxed mesh failed a check; the unrelaxed one kept

@@ -75,6 +75,16 @@ FeatureGraph build_feature_graph(const TriangleMesh& sub, const VertexAdjacency&
                                  const std::vector<std::uint8_t>& feature_vertex,
                                  double cos_feature_angle);
 
+/// Quality mode (TriangulationOptions::snap_to_features): each feature-class sample that is not
+/// on `graph` (a subdivided crease is classified as a band two or three vertices wide, and the
+/// sampler may take any of them) moves to the nearest graph vertex within `rings` rings of M_sub
+/// that is not a sample. Updates `samples` and `is_sample`; returns how many moved.
+std::size_t snap_to_feature_graph(const TriangleMesh& sub, const VertexAdjacency& adjacency,
+                                  const FeatureGraph& graph,
+                                  const std::vector<std::uint8_t>& feature_vertex, int rings,
+                                  std::vector<Index>& samples,
+                                  std::vector<std::uint8_t>& is_sample);
+
 /// Smallest index of x's set (path halving).
 Index find_root(std::vector<Index>& parent, Index x);
 

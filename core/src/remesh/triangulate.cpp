@@ -242,6 +242,13 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
   remesh::progress(options, "remesh: the dual of " + std::to_string(samples.size()) +
                                 " samples on " + std::to_string(n) + " M_sub vertices");
   std::vector<Index> vertices = samples;  // the samples, then the vertices the remesh adds
+  std::size_t snapped = 0;
+  if (options.snap_to_features) {
+    const double cos_feature = std::cos(options.feature_angle_deg * std::numbers::pi / 180.0);
+    snapped = remesh::snap_to_feature_graph(
+        sub, adjacency, remesh::build_feature_graph(sub, adjacency, feature_vertex, cos_feature),
+        feature_vertex, kSnapRings, vertices, is_sample);
+  }
   const std::size_t max_added = std::max<std::size_t>(kMinAddedVertices, samples.size() / 2);
   Attempt attempt = triangulate_once(sub, adjacency, vertices, is_sample, feature_vertex, options,
                                      options.add_vertices, samples.size(), max_added);
@@ -293,6 +300,7 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
   attempt.result.added_vertices.assign(
       vertices.begin() + static_cast<std::ptrdiff_t>(samples.size()), vertices.end());
   attempt.result.stats.added_vertices = added;
+  attempt.result.stats.snapped_samples = snapped;
   return std::move(attempt.result);
 }
 

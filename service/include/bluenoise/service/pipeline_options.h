@@ -28,6 +28,7 @@ struct SamplingRequest {
   std::string samples_out;                ///< where the samples go
   std::string mesh_out;                   ///< the remesh of the samples ("" when not asked for)
   int mesh_relax = 0;                     ///< relaxation passes of the remesh
+  bool mesh_quality = false;              ///< RemeshMode::Quality (else Exact)
 };
 
 /// What is wrong with the outputs a request asks for, checked in this order.
@@ -36,6 +37,7 @@ enum class OutputProblem {
   MeshFormat,        ///< mesh_out does not end in .ply, .obj or .off
   MeshIsSamples,     ///< mesh_out names the same path as samples_out
   RelaxWithoutMesh,  ///< mesh_relax > 0 without mesh_out
+  ModeWithoutMesh,   ///< mesh_quality without mesh_out
 };
 [[nodiscard]] OutputProblem output_problem(const SamplingRequest& request);
 
