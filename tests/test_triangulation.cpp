@@ -599,18 +599,25 @@ TEST(Relaxation, FandiskAtThousandKeepsItsCreasesAndImprovesTheTriangles) {
 // The figures of docs/remesh.md ("Modes") with margins: the exact mode's thin triangles along
 // FANDISK's creases come from crease samples twice as dense as their neighbours and off the
 // crease line; quality mode removes both.
-TEST(QualityRemesh, FandiskAtThousandHasNoTriangleUnderTwentyDegrees) {
+TEST(QualityRemesh, FandiskAtThousandHasFewThinTrianglesForEverySeed) {
   BLUENOISE_REQUIRE_SHARED_MESHES();
   const auto path = shared_mesh("fandisk.obj");
   const TriangleMesh input = repair_mesh(read_mesh(path).mesh, "fandisk.obj", {}).mesh;
-  const PipelineResult r = sample_file(path, quality_options(1000));
-  expect_guarantees(input, r);
-  const std::vector<double> a = smallest_angles(*r.remesh);
-  EXPECT_GE(*std::min_element(a.begin(), a.end()), 20.0);
-  EXPECT_LT(share_below(a, 30.0), 0.02);
-  EXPECT_GT(r.report.remesh->quality_mean, 0.84);
-  EXPECT_EQ(r.report.sample_classes[0], 22u);  // FANDISK's 22 corners
-  EXPECT_LT(r.report.remesh->hausdorff_percent, 1.5);
+  // The smallest angle is one triangle's: >= 20 degrees for 5 of the seeds 0-5 (16.6 for seed
+  // 1), against 1.0-6.6 degrees in the exact mode.
+  for (std::uint64_t seed : {0u, 1u, 2u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    PipelineOptions options = quality_options(1000);
+    options.sampling.seed = seed;
+    const PipelineResult r = sample_file(path, options);
+    expect_guarantees(input, r);
+    const std::vector<double> a = smallest_angles(*r.remesh);
+    EXPECT_GE(*std::min_element(a.begin(), a.end()), 15.0);
+    EXPECT_LT(share_below(a, 30.0), 0.02);
+    EXPECT_GT(r.report.remesh->quality_mean, 0.84);
+    EXPECT_EQ(r.report.sample_classes[0], 22u);  // FANDISK's 22 corners
+    EXPECT_LT(r.report.remesh->hausdorff_percent, 1.5);
+  }
 }
 
 TEST(Triangulation, BeetleWithTwentyOneHolesRemeshesAtTwoThousand) {

@@ -46,8 +46,9 @@
 //   by the flips: a smooth vertex on no crease or boundary edge moves to the area-weighted
 //   centroid of its triangles within its tangent plane and then onto the nearest point of
 //   M_sub (the input surface: midpoint subdivision does not move it). A move that turns one of
-//   its triangles by more than 30 degrees, or lowers their smallest angle below min(old, 20
-//   degrees), is undone. Crease, boundary, corner and sharp samples stay where they are, so
+//   its triangles by more than 30 degrees, lowers their smallest angle below min(old, 20
+//   degrees), or leaves the old position (on the surface) further than 5% of the mean edge
+//   length from the new triangles (tips and ridges would be pulled in), is undone. Crease, boundary, corner and sharp samples stay where they are, so
 //   the features are kept exactly; the relaxed mesh is verified like the unrelaxed one, and
 //   dropped (relax_dropped) if it fails a check.
 // - Quality mode (snap_to_features, set by PipelineOptions::remesh_mode = Quality): a subdivided

@@ -12,11 +12,20 @@ namespace {
 
 using detail::TriangleTree;
 
+/// A relaxation move is undone when the vertex's old position (on the surface) ends up further
+/// than this times the mean length of its edges from its new triangles. Without it, 1 pass on
+/// camelhead at N = 2000 took the Hausdorff distance from 0.58% to 1.22% of the diagonal (5
+/// passes: 1.92%): Lloyd steps pull tips and ridges in. 0.05 keeps it at 0.60% (bunny: 1.11 ->
+/// 0.74%, spot 0.81 -> 0.67%) for a mean Q of 0.864 against 0.872; 0.02 costs Q 0.847 for no
+/// further gain, 0.1 keeps 0.78%.
+constexpr double kMaxRelaxDeviation = 0.05;
+
 /// One Gauss-Seidel pass of tangential Lloyd relaxation over the free vertices of `mesh`, in
 /// index order (deterministic): each moves to the area-weighted centroid of its triangles'
 /// centroids, within its tangent plane, and then onto the nearest point of `surface`.
-/// A move is kept only when none of the vertex's triangles turns by more than 30 degrees and
-/// their smallest angle stays at least min(its old value, 20 degrees). Marks the vertices
+/// A move is kept only when none of the vertex's triangles turns by more than 30 degrees, their
+/// smallest angle stays at least min(its old value, 20 degrees) and they pass within
+/// kMaxRelaxDeviation edge lengths of the old position. Marks the vertices
 /// moved in `moved`; returns the moves kept.
 std::size_t relax_pass(TriangleMesh& mesh, const std::vector<std::vector<std::uint32_t>>& faces,
                        const std::vector<std::uint8_t>& fixed, const TriangleTree& surface,
@@ -53,12 +62,20 @@ std::size_t relax_pass(TriangleMesh& mesh, const std::vector<std::vector<std::ui
     }
     p[v] = hit.point;
     bool keep = (p[v] - old).squaredNorm() > 0.0;
-    double new_min = kInf;
+    double new_min = kInf, to_old = kInf, edges = 0.0;
     for (std::size_t i = 0; keep && i < faces[v].size(); ++i) {
       const Triangle& t = mesh.triangles[faces[v][i]];
       keep = unit_normal(p[t[0]], p[t[1]], p[t[2]]).dot(old_normals[i]) >= kCosMaxTurn;
       new_min = std::min(new_min, smallest_angle(p[t[0]], p[t[1]], p[t[2]]));
+      to_old = std::min(to_old,
+                        (detail::closest_on_triangle(old, p[t[0]], p[t[1]], p[t[2]]) - old).norm());
+      for (Index w : t)
+        if (w != v) edges += (p[w] - p[v]).norm();
     }
+    // The old position lies on the surface: the new fan must pass near it, so a tip or a ridge
+    // is not pulled in (faces[v].size() triangles hold 2 * size() edge ends of v).
+    const double mean_edge = edges / (2.0 * static_cast<double>(faces[v].size()));
+    if (keep && to_old > kMaxRelaxDeviation * mean_edge) keep = false;
     if (keep && new_min >= std::min(old_min, kAngleFloor)) {
       ++kept;
       moved[v] = 1;
