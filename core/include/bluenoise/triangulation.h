@@ -48,9 +48,10 @@
 //   M_sub (the input surface: midpoint subdivision does not move it). A move that turns one of
 //   its triangles by more than 30 degrees, lowers their smallest angle below min(old, 20
 //   degrees), or leaves the old position (on the surface) further than 5% of the mean edge
-//   length from the new triangles (tips and ridges would be pulled in), is undone. Crease, boundary, corner and sharp samples stay where they are, so
-//   the features are kept exactly; the relaxed mesh is verified like the unrelaxed one, and
-//   dropped (relax_dropped) if it fails a check.
+//   length from the new triangles (tips and ridges would be pulled in), is undone. Crease,
+//   boundary, corner and sharp samples stay where they are, so the features are kept exactly
+//   (in quality mode after the snap below); the relaxed mesh is verified like the unrelaxed
+//   one, and dropped (relax_dropped) if it fails a check.
 // - Quality mode (snap_to_features, set by PipelineOptions::remesh_mode = Quality): a subdivided
 //   crease is classified as a band two or three M_sub vertices wide and dart throwing may take
 //   any vertex of it, but the remesh's creases follow the feature graph; a feature sample beside
