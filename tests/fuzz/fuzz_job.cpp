@@ -102,6 +102,8 @@ void check_accepted_job(const JobSpec& job, const std::string& expected_id,
   require(job.mesh_relax >= 0 && job.mesh_relax <= kMaxRelaxIterations &&
               (job.mesh_relax == 0 || !job.mesh_out.empty()),
           "parse_job accepted outputs.mesh_relax out of range or without outputs.mesh");
+  require(!job.mesh_quality || !job.mesh_out.empty(),
+          "parse_job accepted outputs.mesh_mode without outputs.mesh");
   std::string suffix = job.samples_out.substr(job.samples_out.size() -
                                               std::min<std::size_t>(4, job.samples_out.size()));
   std::transform(suffix.begin(), suffix.end(), suffix.begin(),

@@ -114,6 +114,7 @@ def job_seeds():
         "alpha-low": job_with("sampling/alpha", 0.0009),
         "samples-txt": job_with("outputs/samples", "out/samples.txt"),
         "outputs-mesh": job_with("outputs/mesh", "out/remesh.ply"),
+        "mesh-mode-alone": job_with("outputs/mesh_mode", "quality"),
         "limits-unknown": job_with("limits/memory_mb", 100),
         "timeout-0": job_with("limits/timeout_s", 0),
         "unknown-top": job_with("extra", 1),
