@@ -12,7 +12,8 @@
 #   bench/run_remesh_sweep.sh [OUTDIR]     (default /tmp/bluenoise-bench/remesh-sweep)
 #
 # Environment: see bench_common.sh; SWEEP_MESHES (shared mesh files), SWEEP_SHAPES (generated
-# shapes), SWEEP_NS ("1000 2000 5000"), SWEEP_SEEDS ("0 1"), SWEEP_RELAX ("0"),
+# shapes), SWEEP_NS ("1000 2000 5000"), SWEEP_SEEDS ("0 1"), SWEEP_RELAX ("0"), SWEEP_MODES
+# ("exact": the --remesh modes run, e.g. "exact quality"),
 # SWEEP_LARGE ("1": armadillo, 86k faces, closed scan, and armadillo refined twice, 1.38M
 # faces, made with bluenoise-refine; "0": skip), SWEEP_LARGE_NS ("2000 20000").
 # Writes OUTDIR/*.json, OUTDIR/runs.tsv and bench/results/remesh_sweep.md (+ remesh_sweep.tsv).
@@ -26,6 +27,7 @@ read -r -a shapes <<<"${SWEEP_SHAPES:-cube sphere cylinder torus plate1 plate5 p
 read -r -a ns <<<"${SWEEP_NS:-1000 2000 5000}"
 read -r -a seeds <<<"${SWEEP_SEEDS:-0 1}"
 read -r -a relaxes <<<"${SWEEP_RELAX:-0}"
+read -r -a modes <<<"${SWEEP_MODES:-exact}"
 read -r -a large_ns <<<"${SWEEP_LARGE_NS:-2000 20000}"
 bound="${SWEEP_BOUND:-2.0}"
 large_bound="${SWEEP_LARGE_BOUND:-0.5}"
@@ -39,28 +41,32 @@ load_start="$(bench_loadavg)"
 tsv="$outdir/runs.tsv"
 : >"$tsv"
 
-# one_run FILE N SEED RELAX BOUND
+# one_run FILE N SEED RELAX BOUND MODE
 one_run() {
-  local file="$1" n="$2" s="$3" k="$4" b="$5" base name rc=0 t0 t1
-  name="$(basename "${file%.*}")_${n}_${s}_$k"
+  local file="$1" n="$2" s="$3" k="$4" b="$5" mode="$6" base name rc=0 t0 t1
+  name="$(basename "${file%.*}")_${n}_${s}_${k}_$mode"
   base="$outdir/$name"
-  bench_say "$(basename "$file") N=$n seed $s relax $k"
+  bench_say "$(basename "$file") N=$n seed $s relax $k $mode"
   t0=$(date +%s%N)
   timeout "$BN_TIMEOUT" "$remesh" sample "$file" -n "$n" --seed "$s" --relax "$k" \
-    --threads "$BN_THREADS" >"$base.json" 2>"$base.err" || rc=$?
+    --remesh "$mode" --threads "$BN_THREADS" >"$base.json" 2>"$base.err" || rc=$?
   t1=$(date +%s%N)
-  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$(basename "$file")" "$n" "$s" "$k" "$rc" "$base" \
-    "$(((t1 - t0) / 1000000))" "$b" >>"$tsv"
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$(basename "$file")" "$n" "$s" "$k" "$rc" \
+    "$base" "$(((t1 - t0) / 1000000))" "$b" "$mode" >>"$tsv"
 }
 
 for shape in "${shapes[@]}"; do
   [[ -s "$outdir/inputs/$shape.ply" ]] || "$BN_BIN" generate "$shape" -o "$outdir/inputs/$shape.ply" >/dev/null 2>&1
 done
-for n in "${ns[@]}"; do
-  for s in "${seeds[@]}"; do
-    for k in "${relaxes[@]}"; do
-      for m in "${meshes[@]}"; do one_run "$BN_MESHES/$m" "$n" "$s" "$k" "$bound"; done
-      for shape in "${shapes[@]}"; do one_run "$outdir/inputs/$shape.ply" "$n" "$s" "$k" "$bound"; done
+for mode in "${modes[@]}"; do
+  for n in "${ns[@]}"; do
+    for s in "${seeds[@]}"; do
+      for k in "${relaxes[@]}"; do
+        for m in "${meshes[@]}"; do one_run "$BN_MESHES/$m" "$n" "$s" "$k" "$bound" "$mode"; done
+        for shape in "${shapes[@]}"; do
+          one_run "$outdir/inputs/$shape.ply" "$n" "$s" "$k" "$bound" "$mode"
+        done
+      done
     done
   done
 done
@@ -68,9 +74,11 @@ if [[ "${SWEEP_LARGE:-1}" == 1 ]]; then
   # The 1M-face input: armadillo (86,482 faces) with two 1-to-4 midpoint splits (1,383,712).
   big="$outdir/inputs/armadillo_x16.ply"
   [[ -s "$big" ]] || "$BN_REFINE" "$BN_MESHES/armadillo.obj" "$big" 2 >/dev/null
-  for n in "${large_ns[@]}"; do
-    one_run "$BN_MESHES/armadillo.obj" "$n" 0 0 "$large_bound"
-    one_run "$big" "$n" 0 0 "$large_bound"
+  for mode in "${modes[@]}"; do
+    for n in "${large_ns[@]}"; do
+      one_run "$BN_MESHES/armadillo.obj" "$n" 0 0 "$large_bound" "$mode"
+      one_run "$big" "$n" 0 0 "$large_bound" "$mode"
+    done
   done
 fi
 
@@ -79,10 +87,10 @@ python3 - "$tsv" "$BN_RESULTS/remesh_sweep.md" "$started" "$BN_TIMEOUT" "$load_s
 import json, re, sys
 tsv, md, started, timeout, load0, load1 = sys.argv[1:7]
 verdicts = ['ok', 'too few samples (exit 64)', 'DEFECT', 'OVER TIME']
-rows, counts = [], {v: 0 for v in verdicts}
+rows, counts = [], {}
 stage_re = re.compile(r'^bluenoise-remesh: (\w+) ([0-9.eE+-]+) ms$')
 for line in open(tsv):
-    m, n, s, k, rc, base, wall, bound = line.rstrip('\n').split('\t')
+    m, n, s, k, rc, base, wall, bound, mode = line.rstrip('\n').split('\t')
     err = open(base + '.err').read().strip().splitlines()
     stages = {}
     for e in err:
@@ -111,15 +119,17 @@ for line in open(tsv):
     ratio = after_ms / sample_ms if sample_ms > 0 else float('inf')
     if verdict != 'DEFECT' and ratio > float(bound):
         verdict = 'OVER TIME'
-    counts[verdict] += 1
-    rows.append(f"| {m} | {n} | {s} | {k} | {verdict} | {sample_ms:.0f} | {after_ms:.0f} | "
+    counts.setdefault(mode, {v: 0 for v in verdicts})[verdict] += 1
+    rows.append(f"| {m} | {n} | {s} | {k} | {mode} | {verdict} | {sample_ms:.0f} | {after_ms:.0f} | "
                 f"{ratio:.2f} (≤ {bound}) | {what} |")
+totals = '; '.join(f"{mode}: {c['ok']} ok, {c['too few samples (exit 64)']} too few samples, "
+                   f"{c['DEFECT']} defects, {c['OVER TIME']} over the time bound" for mode, c in counts.items())
 with open(md, 'w') as f:
     f.write(f"""# Remesh robustness sweep
 
 Generated by `bench/run_remesh_sweep.sh` on {started} (load average {load0} at the start, {load1}
 at the end: a shared 2-core machine, so the times are noisy): `bluenoise-remesh sample FILE -n N
---seed S --relax K` on the shared meshes, the generated shapes and two large inputs (armadillo,
+--seed S --relax K --remesh MODE` on the shared meshes, the generated shapes and two large inputs (armadillo,
 86k faces, and armadillo refined twice with `bluenoise-refine`, 1.38M faces), {timeout} s per run.
 "ok": the remesh meets every guarantee (closed or the same boundary loops, manifold, oriented like
 the input, no duplicate or degenerate triangle, same genus). "too few samples": exit 64 with the
@@ -127,13 +137,13 @@ documented reason and an estimated count. "DEFECT": anything else (crash, timeou
 guarantee, exit 64 for another reason). "OVER TIME": the time after sampling (triangulation, or
 the failure) is over the bound times the sampling time (2x; 0.5x for the large inputs).
 Raw data: `bench/results/remesh_sweep.tsv` (file, N, seed, relax, exit code, base name, wall ms,
-bound); the per-run JSON and logs stay in the output folder.
+bound, mode); the per-run JSON and logs stay in the output folder.
 
-Totals: {counts['ok']} ok, {counts['too few samples (exit 64)']} too few samples, {counts['DEFECT']} defects, {counts['OVER TIME']} over the time bound.
+Totals: {totals}.
 
-| input | N | seed | relax | verdict | sample ms | after ms | after / sample | result |
-|---|---|---|---|---|---|---|---|---|
+| input | N | seed | relax | mode | verdict | sample ms | after ms | after / sample | result |
+|---|---|---|---|---|---|---|---|---|---|
 """ + "\n".join(rows) + "\n")
 print(md)
-sys.exit(1 if counts['DEFECT'] or counts['OVER TIME'] else 0)
+sys.exit(1 if any(c['DEFECT'] or c['OVER TIME'] for c in counts.values()) else 0)
 PY
