@@ -47,8 +47,12 @@ inline double triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c) {
   return 2.0 * std::sqrt(3.0) * s / (p * h);
 }
 
+/// The smallest angle of a triangle is the one opposite its shortest edge (law of sines), so
+/// one atan2 instead of three (this is in the flips' and the relaxation's inner loops).
 inline double smallest_angle(const Vec3& a, const Vec3& b, const Vec3& c) {
-  return std::min({corner_angle(a, b, c), corner_angle(b, c, a), corner_angle(c, a, b)});
+  const double la = (b - c).squaredNorm(), lb = (c - a).squaredNorm(), lc = (a - b).squaredNorm();
+  if (la <= lb && la <= lc) return corner_angle(a, b, c);
+  return lb <= lc ? corner_angle(b, c, a) : corner_angle(c, a, b);
 }
 
 inline Vec3 unit_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
