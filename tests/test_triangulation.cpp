@@ -133,6 +133,18 @@ struct ShapeCase {
   std::size_t n;
 };
 
+/// Test names of the parameterised shape suites: SHAPE_N.
+std::string shape_case_name(const ::testing::TestParamInfo<ShapeCase>& c) {
+  return c.param.shape + "_" + std::to_string(c.param.n);
+}
+
+/// How many of the face planes of the unit cube make_cube(1.0) (|x|, |y|, |z| = 0.5) p lies on:
+/// 1 on a face, 2 on an edge, 3 at a corner.
+int unit_cube_faces_on(const Vec3& p) {
+  return (std::abs(std::abs(p.x()) - 0.5) < 1e-9) + (std::abs(std::abs(p.y()) - 0.5) < 1e-9) +
+         (std::abs(std::abs(p.z()) - 0.5) < 1e-9);
+}
+
 class ShapeRemesh : public ::testing::TestWithParam<ShapeCase> {};
 
 TEST_P(ShapeRemesh, ClosedManifoldSameGenusOrientedLikeInput) {
@@ -151,9 +163,7 @@ INSTANTIATE_TEST_SUITE_P(Shapes, ShapeRemesh,
                                            ShapeCase{"plate2", 400}, ShapeCase{"plate2", 4000},
                                            ShapeCase{"plate5", 600}, ShapeCase{"plate5", 3000},
                                            ShapeCase{"sphere", 300}, ShapeCase{"sphere", 5000}),
-                         [](const ::testing::TestParamInfo<ShapeCase>& c) {
-                           return c.param.shape + "_" + std::to_string(c.param.n);
-                         });
+                         shape_case_name);
 
 TEST(Triangulation, EveryCubeEdgeIsAChainOfOutputEdges) {
   const TriangleMesh cube = make_cube(1.0);
@@ -333,9 +343,7 @@ TEST_P(RelaxedShapeRemesh, KeepsTheGuaranteesAndDoesNotLowerTheQuality) {
 INSTANTIATE_TEST_SUITE_P(Shapes, RelaxedShapeRemesh,
                          ::testing::Values(ShapeCase{"cube", 1000}, ShapeCase{"torus", 2000},
                                            ShapeCase{"plate5", 1500}, ShapeCase{"sphere", 1000}),
-                         [](const ::testing::TestParamInfo<ShapeCase>& c) {
-                           return c.param.shape + "_" + std::to_string(c.param.n);
-                         });
+                         shape_case_name);
 
 TEST(Relaxation, CubeVerticesStayOnTheFacesAndTheEdgesAndCornersDoNotMove) {
   const PipelineResult r = sample_mesh(make_cube(1.0), relaxed_options(800, 5));
@@ -344,9 +352,7 @@ TEST(Relaxation, CubeVerticesStayOnTheFacesAndTheEdgesAndCornersDoNotMove) {
   std::size_t moved = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     EXPECT_NEAR(p[i].cwiseAbs().maxCoeff(), 0.5, 1e-9) << "vertex " << i << " left the cube";
-    const int on_faces = (std::abs(std::abs(p[i].x()) - 0.5) < 1e-9) +
-                         (std::abs(std::abs(p[i].y()) - 0.5) < 1e-9) +
-                         (std::abs(std::abs(p[i].z()) - 0.5) < 1e-9);
+    const int on_faces = unit_cube_faces_on(p[i]);
     if (p[i] == r.samples.positions[i]) continue;
     ++moved;
     EXPECT_EQ(on_faces, 1) << "a vertex moved onto or along a cube edge: " << i;
@@ -411,25 +417,19 @@ TEST_P(QualityShapeRemesh, KeepsTheGuaranteesWithFewerThinTriangles) {
 INSTANTIATE_TEST_SUITE_P(Shapes, QualityShapeRemesh,
                          ::testing::Values(ShapeCase{"cube", 1000}, ShapeCase{"bracket", 1500},
                                            ShapeCase{"plate5", 1500}, ShapeCase{"torus", 2000}),
-                         [](const ::testing::TestParamInfo<ShapeCase>& c) {
-                           return c.param.shape + "_" + std::to_string(c.param.n);
-                         });
+                         shape_case_name);
 
 TEST(QualityRemesh, CubeFeatureVerticesLieOnItsEdgesAndTheTrianglesAreWellShaped) {
   const PipelineResult r = sample_mesh(make_cube(1.0), quality_options(1000));
   ASSERT_TRUE(r.remesh.has_value());
   const auto& p = r.remesh->positions;
-  auto faces_on = [](const Vec3& x) {
-    return (std::abs(std::abs(x.x()) - 0.5) < 1e-9) + (std::abs(std::abs(x.y()) - 0.5) < 1e-9) +
-           (std::abs(std::abs(x.z()) - 0.5) < 1e-9);
-  };
   std::size_t corners = 0;
   for (std::size_t i = 0; i < r.samples.size(); ++i) {
     const VertexClass c = r.samples.classes[i];
     if (c == VertexClass::Smooth) continue;
     // The snap put every crease sample on a cube edge (two faces), every corner on a corner.
-    EXPECT_GE(faces_on(p[i]), 2) << "feature vertex " << i << " is off the cube's edges";
-    corners += c == VertexClass::Corner && faces_on(p[i]) == 3;
+    EXPECT_GE(unit_cube_faces_on(p[i]), 2) << "feature vertex " << i << " is off the cube's edges";
+    corners += c == VertexClass::Corner && unit_cube_faces_on(p[i]) == 3;
   }
   EXPECT_EQ(corners, 8u);
   const std::vector<double> a = smallest_angles(*r.remesh);

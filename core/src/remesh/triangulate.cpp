@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <optional>
 #include <string>
 #include <unordered_set>
 #include <utility>
@@ -170,25 +169,27 @@ std::size_t count_feature_edges(const TriangleMesh& mesh,
   return count;
 }
 
+/// build_feature_graph() of `sub` at options.feature_angle_deg.
+FeatureGraph feature_graph(const TriangleMesh& sub, const VertexAdjacency& adjacency,
+                           const std::vector<std::uint8_t>& feature_vertex,
+                           const TriangulationOptions& options) {
+  const double cos_feature = std::cos(options.feature_angle_deg * std::numbers::pi / 180.0);
+  return build_feature_graph(sub, adjacency, feature_vertex, cos_feature);
+}
+
 /// The dual of `samples` on `sub` with the local repairs. When it fails a check and
 /// options.add_vertices is set, vertices are added (see triangulation.h) and the vertices
 /// labelled again, up to options.max_insertion_rounds times and `max_added` vertices in all;
 /// `samples` and `is_sample` grow by the vertices added (after the first `user_samples`).
-/// `graph`: build_feature_graph() of `sub` when the caller has it already (else built here).
+/// `full_graph`: feature_graph() of `sub`.
 Attempt triangulate_once(const TriangleMesh& sub, const VertexAdjacency& adjacency,
-                         std::vector<Index>& samples, std::vector<std::uint8_t>& is_sample,
+                         const FeatureGraph& full_graph, std::vector<Index>& samples,
+                         std::vector<std::uint8_t>& is_sample,
                          const std::vector<std::uint8_t>& feature_vertex,
                          const TriangulationOptions& options, bool add_vertices,
-                         std::size_t user_samples, std::size_t max_added,
-                         const FeatureGraph* graph = nullptr) {
+                         std::size_t user_samples, std::size_t max_added) {
   Attempt attempt;
   TriangulationResult& r = attempt.result;
-  FeatureGraph built;
-  if (graph == nullptr) {
-    const double cos_feature = std::cos(options.feature_angle_deg * std::numbers::pi / 180.0);
-    built = build_feature_graph(sub, adjacency, feature_vertex, cos_feature);
-  }
-  const FeatureGraph& full_graph = graph != nullptr ? *graph : built;
   attempt.reference = reference_topology(sub, adjacency, full_graph);
   if (add_vertices)
     r.stats.boundary_vertices_added = add_boundary_loop_vertices(
@@ -250,18 +251,17 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
                                 " samples on " + std::to_string(n) + " M_sub vertices");
   std::vector<Index> vertices = samples;  // the samples, then the vertices the remesh adds
   std::size_t snapped = 0;
-  std::optional<remesh::FeatureGraph> graph;
-  if (options.snap_to_features) {
-    const double cos_feature = std::cos(options.feature_angle_deg * std::numbers::pi / 180.0);
-    graph = remesh::build_feature_graph(sub, adjacency, feature_vertex, cos_feature);
-    snapped = remesh::snap_to_feature_graph(sub, adjacency, *graph, feature_vertex, kSnapRings,
-                                            vertices, is_sample);
-  }
   const std::size_t max_added = std::max<std::size_t>(kMinAddedVertices, samples.size() / 2);
-  Attempt attempt =
-      triangulate_once(sub, adjacency, vertices, is_sample, feature_vertex, options,
-                       options.add_vertices, samples.size(), max_added, graph ? &*graph : nullptr);
-  graph.reset();
+  Attempt attempt;
+  {
+    const remesh::FeatureGraph graph =
+        remesh::feature_graph(sub, adjacency, feature_vertex, options);
+    if (options.snap_to_features)
+      snapped = remesh::snap_to_feature_graph(sub, adjacency, graph, feature_vertex, kSnapRings,
+                                              vertices, is_sample);
+    attempt = triangulate_once(sub, adjacency, graph, vertices, is_sample, feature_vertex, options,
+                               options.add_vertices, samples.size(), max_added);
+  }
   const std::size_t added = vertices.size() - samples.size();
   // Refine M_sub (1-to-4) while the dual fails: the vertices keep their indices.
   TriangleMesh finer;
@@ -284,8 +284,10 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
     }
     const VertexAdjacency refined_adjacency(refined.mesh);
     const TriangulationStats kept = attempt.result.stats;
-    attempt = triangulate_once(refined.mesh, refined_adjacency, vertices, is_sample, feature_vertex,
-                               options, false, samples.size(), 0);
+    attempt = triangulate_once(
+        refined.mesh, refined_adjacency,
+        remesh::feature_graph(refined.mesh, refined_adjacency, feature_vertex, options), vertices,
+        is_sample, feature_vertex, options, false, samples.size(), 0);
     attempt.result.stats.boundary_vertices_added = kept.boundary_vertices_added;
     attempt.result.stats.insertion_rounds = kept.insertion_rounds;
     finer = std::move(refined.mesh);
