@@ -10,6 +10,8 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <numeric>
+#include <span>
 #include <unordered_set>
 
 #include "bluenoise/errors.h"
@@ -73,31 +75,42 @@ void denoise_normals(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
   const std::vector<Index> order = z_order(faces.centroids, cell);
   std::vector<Index> rank(nf);
   for (std::size_t i = 0; i < nf; ++i) rank[order[i]] = static_cast<Index>(i);
-  // The faces sharing a vertex with face order[i], each once, in rank numbering: CSR.
-  auto for_each_neighbour = [&](Index f, std::vector<Index>& seen, auto&& visit) {
-    seen.clear();
+  // The faces sharing a vertex with face order[i], each once (first meeting, corner by corner),
+  // in rank numbering: CSR. A per-thread stamp per face marks the ones already listed.
+  struct Seen {
+    std::vector<std::uint32_t> stamp;
+    std::uint32_t current = 0;
+  };
+  tbb::enumerable_thread_specific<Seen> seen_local;
+  auto for_each_neighbour = [&](Index f, Seen& seen, auto&& visit) {
+    if (seen.stamp.empty()) seen.stamp.assign(nf, 0);
+    if (++seen.current == 0) {  // wrapped: reset
+      std::fill(seen.stamp.begin(), seen.stamp.end(), 0);
+      seen.current = 1;
+    }
     for (Index corner : mesh.triangles[f])
       for (Index g : adjacency.triangles(corner))
-        if (std::find(seen.begin(), seen.end(), g) == seen.end()) {
-          seen.push_back(g);
+        if (seen.stamp[g] != seen.current) {
+          seen.stamp[g] = seen.current;
           visit(rank[g]);
         }
   };
   std::vector<std::size_t> start(nf + 1, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 4096), [&](const auto& r) {
-    std::vector<Index> seen;
+    Seen& seen = seen_local.local();
     for (std::size_t i = r.begin(); i != r.end(); ++i)
       for_each_neighbour(order[i], seen, [&](Index) { ++start[i + 1]; });
   });
   for (std::size_t i = 0; i < nf; ++i) start[i + 1] += start[i];
   std::vector<Index> ring(start[nf]);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 4096), [&](const auto& r) {
-    std::vector<Index> seen;
+    Seen& seen = seen_local.local();
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
       std::size_t k = start[i];
       for_each_neighbour(order[i], seen, [&](Index g) { ring[k++] = g; });
     }
   });
+  seen_local.clear();
   std::vector<Vec3> normals(nf), next(nf);
   std::vector<double> areas(nf);
   for (std::size_t i = 0; i < nf; ++i) {
@@ -197,13 +210,18 @@ struct Scratch {
 };
 
 /// Gathers the vertices within Euclidean distance sigma of v that are connected to v through
-/// such vertices, and the faces around them whose centroid is within sigma (plus v's own faces;
-/// no faces when `faces` has no centroids).
+/// such vertices, and the faces around them whose centroid is within face_radius (default
+/// sigma; plus v's own faces, listed first; no faces when `faces` has no centroids).
 class Neighbourhood {
  public:
   Neighbourhood(const TriangleMesh& mesh, const VertexAdjacency& adjacency, const FaceData& faces,
-                double sigma)
-      : mesh_(mesh), adjacency_(adjacency), faces_(faces), sigma_(sigma), scratch_([&] {
+                double sigma, double face_radius = 0.0)
+      : mesh_(mesh),
+        adjacency_(adjacency),
+        faces_(faces),
+        sigma_(sigma),
+        face_radius_(face_radius > 0.0 ? face_radius : sigma),
+        scratch_([&] {
           Scratch s;
           s.vertex_stamp.assign(mesh.positions.size(), 0);
           s.face_stamp.assign(faces.centroids.empty() ? 0 : mesh.triangles.size(), 0);
@@ -219,7 +237,7 @@ class Neighbourhood {
       s.stamp = 1;
     }
     const Vec3& p = mesh_.positions[v];
-    const double sigma2 = sigma_ * sigma_;
+    const double sigma2 = sigma_ * sigma_, face2 = face_radius_ * face_radius_;
     s.queue.assign(1, v);
     s.faces.clear();
     s.vertex_stamp[v] = s.stamp;
@@ -228,7 +246,7 @@ class Neighbourhood {
       if (!faces_.centroids.empty())
         for (Index f : adjacency_.triangles(u)) {
           if (s.face_stamp[f] == s.stamp) continue;
-          if (u == v || (faces_.centroids[f] - p).squaredNorm() <= sigma2) {
+          if (u == v || (faces_.centroids[f] - p).squaredNorm() <= face2) {
             s.face_stamp[f] = s.stamp;
             s.faces.push_back(f);
           }
@@ -247,8 +265,27 @@ class Neighbourhood {
   const TriangleMesh& mesh_;
   const VertexAdjacency& adjacency_;
   const FaceData& faces_;
-  double sigma_;
+  double sigma_, face_radius_;
   tbb::enumerable_thread_specific<Scratch> scratch_;
+};
+
+/// Sum of w n n^T over faces, the six distinct entries only (each the same product w (n_i n_j)
+/// as in the full matrix, so the result is that of summing the full matrices).
+struct SymmetricSum {
+  double xx = 0, yy = 0, zz = 0, xy = 0, xz = 0, yz = 0;
+  void add(double w, const Vec3& n) {
+    xx += w * (n.x() * n.x());
+    yy += w * (n.y() * n.y());
+    zz += w * (n.z() * n.z());
+    xy += w * (n.x() * n.y());
+    xz += w * (n.x() * n.z());
+    yz += w * (n.y() * n.z());
+  }
+  [[nodiscard]] Eigen::Matrix3d matrix() const {
+    Eigen::Matrix3d m;
+    m << xx, xy, xz, xy, yy, yz, xz, yz, zz;
+    return m;
+  }
 };
 
 /// Per-thread scratch of the cluster tests: the large-scale weight of each face gathered
@@ -429,7 +466,8 @@ double vote_edge_length(const ClassificationOptions& options, double sigma) {
 }
 
 VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& adjacency,
-                         std::size_t count, double sigma, const ClassificationOptions& options) {
+                         std::size_t count, double sigma, const ClassificationOptions& options,
+                         std::span<const std::array<Index, 3>> interpolated) {
   const CancelFlag& cancel = options.cancel;
   const bool two_scales = options.classifier == Classifier::ScaleAware;
   const double sigma_s = options.small_fraction * sigma;
@@ -441,6 +479,17 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
   // Only vertices within sigma of a bend need the sum.
   const NearBend near_bend(vote_mesh.positions, bend_vertices(adjacency, faces), sigma);
   Neighbourhood neighbourhood(vote_mesh, adjacency, faces, sigma);
+  // Vertices whose large scale is interpolated gather only the small disk: the faces within
+  // sigma_s, reached through vertices within sigma_s plus the longest edge (a face's vertices
+  // lie within an edge of its centroid).
+  std::vector<std::uint8_t> small_only(interpolated.empty() ? 0 : count, 0);
+  for (const auto& step : interpolated) {
+    if (step[0] >= count || step[1] >= count || step[2] >= count || !two_scales)
+      throw Error(ErrorCode::Internal, "vote_tensors: interpolation outside the vertices voted");
+    small_only[step[0]] = 1;
+  }
+  Neighbourhood small_disk(vote_mesh, adjacency, faces, sigma_s + vote_edge_length(options, sigma),
+                           sigma_s);
   VoteTensors t;
   t.large.resize(count);
   if (two_scales) {
@@ -448,49 +497,111 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
     t.spread.assign(count, 1.0f);
     t.corner_spread.assign(count, 1.0f);
   }
+  // Both scales summed over the sigma disk, and the cluster tests where the tensors show a
+  // crease or a corner.
+  auto integrate = [&](Index v, ClusterScratch& scratch) {
+    const Vec3& p = vote_mesh.positions[v];
+    // gather() lists v's own faces first; they always count at the small scale.
+    const std::size_t own = adjacency.triangles(v).size();
+    const std::vector<Index>& around = neighbourhood.gather(v).faces;
+    scratch.weights.resize(around.size());
+    SymmetricSum large_sum, small_sum;
+    for (std::size_t i = 0; i < around.size(); ++i) {
+      const Index f = around[i];
+      const double d = (p - faces.centroids[f]).norm();
+      const Vec3& n = faces.normals[f];
+      scratch.weights[i] = faces.areas[f] * std::exp(-d / (sigma / 3.0));
+      large_sum.add(scratch.weights[i], n);
+      if (two_scales && (d <= sigma_s || i < own))
+        small_sum.add(faces.areas[f] * std::exp(-d / (sigma_s / 3.0)), n);
+    }
+    Eigen::Matrix3d large = large_sum.matrix(), small = small_sum.matrix();
+    if (const double trace = large.trace(); trace > 0.0) large /= trace;
+    t.large[v] = SymmetricTensor::of(large);
+    if (!two_scales) return;
+    if (const double trace = small.trace(); trace > 0.0) small /= trace;
+    t.small[v] = SymmetricTensor::of(small);
+    const auto ev = normalised_eigenvalues(large);
+    t.spread[v] = ev[1] - ev[2] >= options.sharp_threshold * options.concentration
+                      ? static_cast<float>(crease_spread_at(faces, around, large, scratch))
+                      : 1.0f;
+    t.corner_spread[v] = normalised_eigenvalues(small)[2] >= options.corner_threshold_small
+                             ? static_cast<float>(corner_spread_at(faces, around, scratch))
+                             : 1.0f;
+  };
+  // Only the small disk, for the vertices whose large scale is interpolated.
+  auto integrate_small = [&](Index v) {
+    const Vec3& p = vote_mesh.positions[v];
+    SymmetricSum small_sum;
+    for (Index f : small_disk.gather(v).faces)
+      small_sum.add(faces.areas[f] * std::exp(-(p - faces.centroids[f]).norm() / (sigma_s / 3.0)),
+                    faces.normals[f]);
+    Eigen::Matrix3d small = small_sum.matrix();
+    if (const double trace = small.trace(); trace > 0.0) small /= trace;
+    t.small[v] = SymmetricTensor::of(small);
+  };
   tbb::enumerable_thread_specific<ClusterScratch> cluster_scratch;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 256), [&](const auto& range) {
     cancel.check();  // thrown out of parallel_for to the caller
-    ClusterScratch& scratch = cluster_scratch.local();
     for (std::size_t vi = range.begin(); vi != range.end(); ++vi) {
       const auto v = static_cast<Index>(vi);
-      const Vec3& p = vote_mesh.positions[v];
-      Eigen::Matrix3d large = Eigen::Matrix3d::Zero();
-      if (!near_bend(p)) {
+      if (!near_bend(vote_mesh.positions[v])) {
         const auto around = adjacency.triangles(v);
+        Eigen::Matrix3d large = Eigen::Matrix3d::Zero();
         if (!around.empty())
           large = faces.normals[around[0]] * faces.normals[around[0]].transpose();
         t.large[v] = SymmetricTensor::of(large);
         if (two_scales) t.small[v] = t.large[v];
-        continue;
-      }
-      const auto own = adjacency.triangles(v);
-      Eigen::Matrix3d small = Eigen::Matrix3d::Zero();
-      const std::vector<Index>& around = neighbourhood.gather(v).faces;
-      scratch.weights.clear();
-      for (Index f : around) {
-        const double d = (p - faces.centroids[f]).norm();
-        const Eigen::Matrix3d nn = faces.normals[f] * faces.normals[f].transpose();
-        scratch.weights.push_back(faces.areas[f] * std::exp(-d / (sigma / 3.0)));
-        large += scratch.weights.back() * nn;
-        if (two_scales && (d <= sigma_s || std::find(own.begin(), own.end(), f) != own.end()))
-          small += faces.areas[f] * std::exp(-d / (sigma_s / 3.0)) * nn;
-      }
-      if (const double trace = large.trace(); trace > 0.0) large /= trace;
-      t.large[v] = SymmetricTensor::of(large);
-      if (two_scales) {
-        if (const double trace = small.trace(); trace > 0.0) small /= trace;
-        t.small[v] = SymmetricTensor::of(small);
-        // The cluster tests, only where the tensors show a crease or a corner.
-        const auto ev = normalised_eigenvalues(large);
-        if (ev[1] - ev[2] >= options.sharp_threshold * options.concentration)
-          t.spread[v] = static_cast<float>(crease_spread_at(faces, around, large, scratch));
-        if (normalised_eigenvalues(small)[2] >= options.corner_threshold_small)
-          t.corner_spread[v] = static_cast<float>(corner_spread_at(faces, around, scratch));
+      } else if (!small_only.empty() && small_only[v]) {
+        integrate_small(v);
+      } else {
+        integrate(v, cluster_scratch.local());
       }
     }
   });
-  if (!two_scales) t.small = t.large;
+  if (interpolated.empty()) {
+    if (!two_scales) t.small = t.large;
+    return t;
+  }
+  // The large scale of the small-only vertices, along the edges they split (in split order, so
+  // each parent is final before its children). Where the parents' cluster values fall on both
+  // sides of a test's threshold the mean cannot decide it (beside a corner the spread rises
+  // steeply, and the mean of the two sides lands above the threshold where the vertex's own
+  // value is below it): such vertices are integrated in full.
+  std::vector<Index> undecided;
+  auto straddles = [](float a, float b, double threshold) {
+    return std::min(a, b) <= threshold && std::max(a, b) > threshold;
+  };
+  for (const auto& [child, a, b] : interpolated) {
+    if (!near_bend(vote_mesh.positions[child])) continue;  // planar: exact already
+    t.large[child] = SymmetricTensor::mean(t.large[a], t.large[b]);
+    t.spread[child] = 0.5f * (t.spread[a] + t.spread[b]);
+    t.corner_spread[child] = 0.5f * (t.corner_spread[a] + t.corner_spread[b]);
+    if (straddles(t.spread[a], t.spread[b], options.max_cluster_spread) ||
+        straddles(t.corner_spread[a], t.corner_spread[b], options.max_corner_spread))
+      undecided.push_back(child);
+  }
+  // The cluster values count only where the vertex's own tensors would have run the test (as
+  // for the integrated vertices): 1 elsewhere. Each vertex writes only its own entries.
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, interpolated.size(), 1024), [&](const auto& range) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          const Index v = interpolated[i][0];
+          if (t.spread[v] < 1.0f) {
+            const auto ev = normalised_eigenvalues(t.large[v].matrix());
+            if (ev[1] - ev[2] < options.sharp_threshold * options.concentration) t.spread[v] = 1.0f;
+          }
+          if (t.corner_spread[v] < 1.0f &&
+              normalised_eigenvalues(t.small[v].matrix())[2] < options.corner_threshold_small)
+            t.corner_spread[v] = 1.0f;
+        }
+      });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, undecided.size(), 64),
+                    [&](const auto& range) {
+                      cancel.check();
+                      for (std::size_t i = range.begin(); i != range.end(); ++i)
+                        integrate(undecided[i], cluster_scratch.local());
+                    });
   return t;
 }
 
@@ -634,12 +745,13 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
         if (ev[2] >= options.corner_threshold && ring_ev[2] >= ring_corner) corner_candidate[v] = 1;
         continue;
       }
+      // Only bend vertices become candidates, and the saliencies are compared among candidates.
+      if (!is_bend[v]) continue;
       const auto small = normalised_eigenvalues(tensors.small[v].matrix());
       const double crease_small = small[1] - small[2];
       const double crease_large = ev[1] - ev[2];
       crease_saliency[v] = crease_small;
       corner_strength[v] = small[2];
-      if (!is_bend[v]) continue;
       const bool separated =
           tensors.spread.empty() || tensors.spread[v] <= options.max_cluster_spread;
       const bool salient = crease_small >= options.sharp_threshold &&
@@ -686,19 +798,54 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   return result;
 }
 
+VoteMesh build_vote_mesh(const TriangleMesh& mesh, double sigma,
+                         const ClassificationOptions& options, std::size_t max_vertices,
+                         bool renumber) {
+  const double h = vote_edge_length(options, sigma);
+  auto refine = [&](const TriangleMesh& source, double edge, bool from_bisection) {
+    return subdivide_midpoint(source, {.mode = SubdivisionMode::Auto,
+                                       .max_edge_length = edge,
+                                       .max_vertices = max_vertices,
+                                       .cancel = options.cancel,
+                                       .source_from_bisection = from_bisection});
+  };
+  VoteMesh vote;
+  if (options.classifier != Classifier::ScaleAware) {
+    vote.refined = refine(mesh, h, false);
+    if (renumber) static_cast<void>(reorder_along_z_curve(vote.refined.mesh, h));
+    return vote;
+  }
+  const SubdividedMesh coarse = refine(mesh, 2.0 * h, false);
+  vote.refined = refine(coarse.mesh, h, coarse.from_bisection);
+  SubdividedMesh& fine = vote.refined;
+  std::vector<Index> rank(fine.mesh.positions.size());
+  std::iota(rank.begin(), rank.end(), Index{0});
+  if (renumber) {
+    const std::vector<Index> order = reorder_along_z_curve(fine.mesh, h);
+    for (std::size_t i = 0; i < order.size(); ++i) rank[order[i]] = static_cast<Index>(i);
+  }
+  vote.interpolated.reserve(fine.parents.size());
+  for (std::size_t i = 0; i < fine.parents.size(); ++i) {
+    const auto [a, b] = fine.parents[i];
+    vote.interpolated.push_back({rank[fine.input_vertices + i], rank[a], rank[b]});
+  }
+  std::vector<std::array<Index, 2>>().swap(fine.parents);
+  return vote;
+}
+
 Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                                  const ClassificationOptions& options) {
   const double sigma = resolve_sigma(options, bounding_box(mesh.positions).diagonal());
-  const SubdividedMesh vote =
-      subdivide_midpoint(mesh, {.mode = SubdivisionMode::Auto,
-                                .max_edge_length = vote_edge_length(options, sigma),
-                                .cancel = options.cancel});
-  const VertexAdjacency vote_adjacency(vote.mesh);
+  // Not renumbered: mesh's vertices stay the vote mesh's first, and only they need tensors
+  // (they are all integrated: the interpolated vertices come after them).
+  const VoteMesh vote =
+      build_vote_mesh(mesh, sigma, options, SubdivisionOptions{}.max_vertices, false);
+  const VertexAdjacency vote_adjacency(vote.refined.mesh);
   Classification c = classify_vertices(
       mesh, adjacency,
-      vote_tensors(vote.mesh, vote_adjacency, mesh.positions.size(), sigma, options), sigma,
+      vote_tensors(vote.refined.mesh, vote_adjacency, mesh.positions.size(), sigma, options), sigma,
       options);
-  c.vote_vertices = vote.mesh.positions.size();
+  c.vote_vertices = vote.refined.mesh.positions.size();
   return c;
 }
 

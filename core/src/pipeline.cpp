@@ -163,15 +163,11 @@ SamplingMeshes build_meshes(const TriangleMesh& mesh, const PipelineOptions& opt
   // vertices, so classification costs O(|M_sub|) however large N is.
   const bool vote_first = classify && options.subdivision == SubdivisionMode::Auto &&
                           sub_options.max_edge_length < h_vote;
-  if (vote_first) {
-    out.vote = subdivide_midpoint(mesh, {.mode = SubdivisionMode::Auto,
-                                         .max_edge_length = h_vote,
-                                         .max_vertices = options.max_subdivided_vertices,
-                                         .cancel = options.sampling.cancel});
-    static_cast<void>(reorder_along_z_curve(out.vote->mesh, h_vote));  // see run_pipeline
-  }
-  sub_options.source_from_bisection = vote_first && out.vote->from_bisection;
-  out.sub = subdivide_midpoint(vote_first ? out.vote->mesh : mesh, sub_options);
+  if (vote_first)  // renumbered along a Z curve: see run_pipeline
+    out.vote = build_vote_mesh(mesh, out.sigma, options.classification,
+                               options.max_subdivided_vertices, true);
+  sub_options.source_from_bisection = vote_first && out.vote->refined.from_bisection;
+  out.sub = subdivide_midpoint(vote_first ? out.vote->refined.mesh : mesh, sub_options);
   return out;
 }
 
@@ -236,10 +232,11 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   std::size_t vote_vertices = 0;
   if (meshes.vote) {
     {
-      const VertexAdjacency vote_adjacency(meshes.vote->mesh);
-      vote_vertices = meshes.vote->mesh.positions.size();
-      tensors = vote_tensors(meshes.vote->mesh, vote_adjacency, vote_vertices, sigma,
-                             options.classification);
+      const TriangleMesh& vote_mesh = meshes.vote->refined.mesh;
+      const VertexAdjacency vote_adjacency(vote_mesh);
+      vote_vertices = vote_mesh.positions.size();
+      tensors = vote_tensors(vote_mesh, vote_adjacency, vote_vertices, sigma,
+                             options.classification, meshes.vote->interpolated);
     }
     meshes.vote.reset();  // its tensors are all classification needs from it
     interpolate_tensors(tensors, sub.parents);

@@ -5,11 +5,13 @@
 
 #include <array>
 #include <cstddef>
+#include <span>
 #include <vector>
 
 #include "bluenoise/errors.h"
 #include "bluenoise/mesh.h"
 #include "bluenoise/mesh_topology.h"
+#include "bluenoise/subdivision.h"
 
 namespace bluenoise {
 
@@ -110,6 +112,27 @@ struct Classification {
 /// resolution whatever M_sub's density: sigma is a length, not a ring count.
 [[nodiscard]] double vote_edge_length(const ClassificationOptions& options, double sigma);
 
+/// The mesh the tensors are integrated on: the input refined to vote_edge_length(). For
+/// ScaleAware in two steps, to twice that length and then to it; the second step's vertices
+/// (about 3/4 of them) are listed in `interpolated` as (vertex, a, b), the edge they split, in
+/// the order they were made. vote_tensors() integrates only the small disk at them and takes
+/// their large scale from a and b: the large kernel (sigma / 3 wide) varies little over one
+/// edge of sigma, and the large gathers (~86 faces each) were most of the tensor voting's time.
+/// Where the parents' cluster values straddle a threshold the vertex is integrated in full
+/// (~4% of them on FANDISK). Against integrating every vertex, bench/run_classification.sh at
+/// N = 1000, 2000 and 10,000 on 25 meshes and shapes gives the same corners on the generated
+/// CAD shapes and FANDISK, SOCKET 57 / 110 / 116 corners hit (was 56 / 111 / 116), FANDISK
+/// precision 89.5 / 98.7 / 97.6% (was 88.5 / 99.1 / 97.0), bunny sharp 7.2 / 7.0 / 5.5% (was
+/// 7.6 / 6.8 / 5.7); the tensor voting on FANDISK at N = 20,000, one thread, 2.0 s -> 1.3 s.
+/// `renumber`: the vertices in Z order (reorder_along_z_curve), `interpolated` numbered so.
+struct VoteMesh {
+  SubdividedMesh refined;
+  std::vector<std::array<Index, 3>> interpolated;
+};
+[[nodiscard]] VoteMesh build_vote_mesh(const TriangleMesh& mesh, double sigma,
+                                       const ClassificationOptions& options,
+                                       std::size_t max_vertices, bool renumber);
+
 /// A symmetric 3x3 tensor kept as its six distinct entries in single precision: 24 bytes
 /// instead of a Matrix3d's 72, and M_sub holds two per vertex. The tensors are summed in double
 /// precision and stored once normalised to trace 1, where float's 1e-7 is far below any
@@ -166,9 +189,13 @@ struct VoteTensors {
 /// v's own faces), normalised to trace 1; the small tensor sums the faces within sigma_s. (The
 /// paper's 1/A_max factor is a constant per vertex and vanishes in the normalisation.) Normals
 /// are denoised first for ScaleAware. Parallel (oneTBB), deterministic for any thread count.
+/// `interpolated` (ScaleAware, from build_vote_mesh; every index below count): those vertices
+/// get the large tensor and the cluster values as the mean of their parents', the cluster
+/// values kept only where their own tensors would have run the test (1 elsewhere).
 [[nodiscard]] VoteTensors vote_tensors(const TriangleMesh& vote_mesh,
                                        const VertexAdjacency& adjacency, std::size_t count,
-                                       double sigma, const ClassificationOptions& options);
+                                       double sigma, const ClassificationOptions& options,
+                                       std::span<const std::array<Index, 3>> interpolated = {});
 
 /// Extends per-vertex tensors to midpoint-subdivision vertices: vertex first + i gets the mean
 /// of its parents' tensors (linear interpolation along the edges of the coarser mesh).

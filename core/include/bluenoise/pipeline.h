@@ -149,7 +149,7 @@ struct PipelineResult {
 /// (docs/performance.md).
 struct SamplingMeshes {
   SubdividedMesh sub;
-  std::optional<SubdividedMesh> vote;
+  std::optional<VoteMesh> vote;
   double h_sub = 0.0;  ///< auto: M_sub's target longest edge; uniform: 0
   double sigma = 0.0;  ///< classification's sigma; 0 with FeatureMode::Uniform
 };
