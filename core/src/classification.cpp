@@ -709,7 +709,7 @@ Vec3 crease_direction(const Eigen::Matrix3d& tensor) {
 }  // namespace
 
 Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
-                                 const VoteTensors& tensors, double sigma,
+                                 VoteTensors tensors, double sigma,
                                  const ClassificationOptions& options) {
   const std::size_t n = mesh.positions.size();
   if (tensors.large.size() != n || tensors.small.size() != n ||
@@ -767,6 +767,10 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
       corner_candidate[v] = corner;
     }
   });
+  // The large tensors are in result.eigenvalues now; the thinning reads only the small ones.
+  std::vector<SymmetricTensor>().swap(tensors.large);
+  std::vector<float>().swap(tensors.spread);
+  std::vector<float>().swap(tensors.corner_spread);
   if (scale_aware) {
     mark_creases_at_corners(mesh, adjacency, faces, sigma, corner_candidate, unseparated,
                             sharp_candidate);

@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/geodesic.h"
 
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -41,13 +44,15 @@ GeodesicSearch::GeodesicSearch(const TriangleMesh& mesh, const VertexAdjacency& 
       longest_edge_(mesh.positions.size(), 0.0f),
       origin_(mesh.positions.size(), 0) {
   const auto& p = mesh.positions;
-  for (std::size_t v = 0; v < p.size(); ++v) {
-    double longest = 0.0;
-    for (Index w : adjacency.neighbors(static_cast<Index>(v)))
-      longest = std::max(longest, (p[w] - p[v]).norm());
-    // Rounded up, so the float never understates the edge.
-    longest_edge_[v] = std::nextafter(static_cast<float>(longest), HUGE_VALF);
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size(), 8192), [&](const auto& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      double longest = 0.0;
+      for (Index w : adjacency.neighbors(static_cast<Index>(v)))
+        longest = std::max(longest, (p[w] - p[v]).norm());
+      // Rounded up, so the float never understates the edge.
+      longest_edge_[v] = std::nextafter(static_cast<float>(longest), HUGE_VALF);
+    }
+  });
 }
 
 void GeodesicSearch::ball(Index source, double radius) {

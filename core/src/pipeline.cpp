@@ -250,9 +250,11 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   if (!classify) {
     classification = uniform_classification(sub.mesh.positions.size());
   } else if (vote_vertices > 0) {
-    classification = classify_vertices(sub.mesh, adjacency, tensors, sigma, options.classification);
+    // Moved in: classification frees each field once read; the classes and eigenvalues are
+    // all sampling needs.
+    classification =
+        classify_vertices(sub.mesh, adjacency, std::move(tensors), sigma, options.classification);
     classification.vote_vertices = vote_vertices;
-    tensors = {};  // the classes and eigenvalues are all sampling needs
   } else {
     classification = classify_vertices(sub.mesh, adjacency, options.classification);
   }

@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: MIT
 #include "bluenoise/radius.h"
 
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -19,11 +22,13 @@ double minimum_radius(double area, std::size_t n, double alpha) {
 std::vector<double> vertex_radii(const Classification& classification, double r_min,
                                  const std::array<double, 3>& c) {
   std::vector<double> radii(classification.classes.size());
-  for (std::size_t v = 0; v < radii.size(); ++v) {
-    const double cv = c[static_cast<std::size_t>(classification.classes[v])];
-    const auto& ev = classification.eigenvalues[v];
-    radii[v] = r_min * (std::exp(cv * ev[1]) + std::exp(cv * ev[2]));
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, radii.size(), 8192), [&](const auto& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      const double cv = c[static_cast<std::size_t>(classification.classes[v])];
+      const auto& ev = classification.eigenvalues[v];
+      radii[v] = r_min * (std::exp(cv * ev[1]) + std::exp(cv * ev[2]));
+    }
+  });
   return radii;
 }
 

@@ -205,10 +205,11 @@ void interpolate_tensors(VoteTensors& tensors, const std::vector<std::array<Inde
 /// old vertex order[i]. Empty fields stay empty.
 void permute(VoteTensors& tensors, const std::vector<Index>& order);
 
-/// Classifies the vertices of `mesh` (M_sub) from their tensors (see Classifier).
+/// Classifies the vertices of `mesh` (M_sub) from their tensors (see Classifier). Takes the
+/// tensors by value, so a caller that moves them in has each field freed once it is read.
 [[nodiscard]] Classification classify_vertices(const TriangleMesh& mesh,
                                                const VertexAdjacency& adjacency,
-                                               const VoteTensors& tensors, double sigma,
+                                               VoteTensors tensors, double sigma,
                                                const ClassificationOptions& options);
 
 /// The one-call form: tensors integrated on `mesh` refined to the vote resolution (or on `mesh`
