@@ -123,8 +123,8 @@ struct Classification {
 /// N = 1000, 2000 and 10,000 on 25 meshes and shapes gives the same corners on the generated
 /// CAD shapes and FANDISK, SOCKET 57 / 110 / 116 corners hit (was 56 / 111 / 116), FANDISK
 /// precision 89.5 / 98.7 / 97.6% (was 88.5 / 99.1 / 97.0), bunny sharp 7.2 / 7.0 / 5.5% (was
-/// 7.6 / 6.8 / 5.7); the tensor voting on FANDISK at N = 20,000, one thread, 2.0 s -> 1.3 s.
-/// `renumber`: the vertices in Z order (reorder_along_z_curve), `interpolated` numbered so.
+/// 7.6 / 6.8 / 5.7); the tensor voting on FANDISK at N = 20,000, one thread, 1.8-2.5 s ->
+/// 1.3 s. `renumber`: the vertices in Z order (reorder_along_z_curve), `interpolated` numbered so.
 struct VoteMesh {
   SubdividedMesh refined;
   std::vector<std::array<Index, 3>> interpolated;
