@@ -108,18 +108,36 @@ CountModel count_model(const TriangleMesh& mesh, const VertexAdjacency& adjacenc
   // Smooth vertices: their area at kAreaPacking / R^2, less the strip the crease samples take
   // (smooth vertices within max(R) of one: a width that scales as alpha, so that part of the
   // area term moves to the 1 / alpha term).
-  std::size_t smooth = 0;
-  for (VertexClass c : classes) smooth += c == VertexClass::Smooth;
-  const std::size_t stride = std::max<std::size_t>(1, smooth / kExclusionProbes);
+  // In parallel over fixed blocks of vertices, summed block by block in order: the same
+  // doubles for any thread count. A block's first probe index comes from the smooth vertices
+  // before it (every stride-th smooth vertex in index order is probed).
+  constexpr std::size_t kBlock = 1 << 15;
+  const std::size_t blocks = (classes.size() + kBlock - 1) / kBlock;
+  std::vector<std::size_t> smooth_before(blocks + 1, 0);
+  tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t b) {
+    const std::size_t end = std::min(classes.size(), (b + 1) * kBlock);
+    for (std::size_t v = b * kBlock; v < end; ++v)
+      smooth_before[b + 1] += classes[v] == VertexClass::Smooth;
+  });
+  for (std::size_t b = 0; b < blocks; ++b) smooth_before[b + 1] += smooth_before[b];
+  const std::size_t stride = std::max<std::size_t>(1, smooth_before[blocks] / kExclusionProbes);
+  std::vector<double> area_part(blocks, 0.0), taken_part(blocks, 0.0);
+  tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t b) {
+    std::size_t seen = smooth_before[b];
+    const std::size_t end = std::min(classes.size(), (b + 1) * kBlock);
+    for (std::size_t v = b * kBlock; v < end; ++v) {
+      if (classes[v] != VertexClass::Smooth) continue;
+      const auto vi = static_cast<Index>(v);
+      const double term = kAreaPacking * vertex_area(vi) / (radii[v] * radii[v]);
+      area_part[b] += term;
+      if (seen++ % stride == 0 && near_feature_sample(vi))
+        taken_part[b] += term * static_cast<double>(stride);
+    }
+  });
   double taken_by_creases = 0.0;
-  std::size_t seen = 0;
-  for (std::size_t v = 0; v < classes.size(); ++v) {
-    if (classes[v] != VertexClass::Smooth) continue;
-    const auto vi = static_cast<Index>(v);
-    const double term = kAreaPacking * vertex_area(vi) / (radii[v] * radii[v]);
-    model.area_term += term;
-    if (seen++ % stride == 0 && near_feature_sample(vi))
-      taken_by_creases += term * static_cast<double>(stride);
+  for (std::size_t b = 0; b < blocks; ++b) {
+    model.area_term += area_part[b];
+    taken_by_creases += taken_part[b];
   }
   model.length_term = crease_samples - taken_by_creases;
   return model;
