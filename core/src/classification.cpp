@@ -286,6 +286,12 @@ struct SymmetricSum {
     m << xx, xy, xz, xy, yy, yz, xz, yz, zz;
     return m;
   }
+  /// matrix() scaled to trace 1 (unchanged when the trace is 0).
+  [[nodiscard]] Eigen::Matrix3d normalised() const {
+    Eigen::Matrix3d m = matrix();
+    if (const double trace = m.trace(); trace > 0.0) m /= trace;
+    return m;
+  }
 };
 
 /// Per-thread scratch of the cluster tests: the large-scale weight of each face gathered
@@ -497,8 +503,16 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
     t.spread.assign(count, 1.0f);
     t.corner_spread.assign(count, 1.0f);
   }
-  // Both scales summed over the sigma disk, and the cluster tests where the tensors show a
-  // crease or a corner.
+  // Where the tensors show a crease (large scale) or a corner (small scale), the cluster tests
+  // run; elsewhere the cluster values stay 1.
+  auto runs_crease_test = [&](const Eigen::Matrix3d& large) {
+    const auto ev = normalised_eigenvalues(large);
+    return ev[1] - ev[2] >= options.sharp_threshold * options.concentration;
+  };
+  auto runs_corner_test = [&](const Eigen::Matrix3d& small) {
+    return normalised_eigenvalues(small)[2] >= options.corner_threshold_small;
+  };
+  // Both scales summed over the sigma disk, and the cluster tests.
   auto integrate = [&](Index v, ClusterScratch& scratch) {
     const Vec3& p = vote_mesh.positions[v];
     // gather() lists v's own faces first; they always count at the small scale.
@@ -515,17 +529,15 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
       if (two_scales && (d <= sigma_s || i < own))
         small_sum.add(faces.areas[f] * std::exp(-d / (sigma_s / 3.0)), n);
     }
-    Eigen::Matrix3d large = large_sum.matrix(), small = small_sum.matrix();
-    if (const double trace = large.trace(); trace > 0.0) large /= trace;
+    const Eigen::Matrix3d large = large_sum.normalised();
     t.large[v] = SymmetricTensor::of(large);
     if (!two_scales) return;
-    if (const double trace = small.trace(); trace > 0.0) small /= trace;
+    const Eigen::Matrix3d small = small_sum.normalised();
     t.small[v] = SymmetricTensor::of(small);
-    const auto ev = normalised_eigenvalues(large);
-    t.spread[v] = ev[1] - ev[2] >= options.sharp_threshold * options.concentration
+    t.spread[v] = runs_crease_test(large)
                       ? static_cast<float>(crease_spread_at(faces, around, large, scratch))
                       : 1.0f;
-    t.corner_spread[v] = normalised_eigenvalues(small)[2] >= options.corner_threshold_small
+    t.corner_spread[v] = runs_corner_test(small)
                              ? static_cast<float>(corner_spread_at(faces, around, scratch))
                              : 1.0f;
   };
@@ -536,9 +548,7 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
     for (Index f : small_disk.gather(v).faces)
       small_sum.add(faces.areas[f] * std::exp(-(p - faces.centroids[f]).norm() / (sigma_s / 3.0)),
                     faces.normals[f]);
-    Eigen::Matrix3d small = small_sum.matrix();
-    if (const double trace = small.trace(); trace > 0.0) small /= trace;
-    t.small[v] = SymmetricTensor::of(small);
+    t.small[v] = SymmetricTensor::of(small_sum.normalised());
   };
   tbb::enumerable_thread_specific<ClusterScratch> cluster_scratch;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 256), [&](const auto& range) {
@@ -583,19 +593,16 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
   }
   // The cluster values count only where the vertex's own tensors would have run the test (as
   // for the integrated vertices): 1 elsewhere. Each vertex writes only its own entries.
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, interpolated.size(), 1024), [&](const auto& range) {
-        for (std::size_t i = range.begin(); i != range.end(); ++i) {
-          const Index v = interpolated[i][0];
-          if (t.spread[v] < 1.0f) {
-            const auto ev = normalised_eigenvalues(t.large[v].matrix());
-            if (ev[1] - ev[2] < options.sharp_threshold * options.concentration) t.spread[v] = 1.0f;
-          }
-          if (t.corner_spread[v] < 1.0f &&
-              normalised_eigenvalues(t.small[v].matrix())[2] < options.corner_threshold_small)
-            t.corner_spread[v] = 1.0f;
-        }
-      });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, interpolated.size(), 1024),
+                    [&](const auto& range) {
+                      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                        const Index v = interpolated[i][0];
+                        if (t.spread[v] < 1.0f && !runs_crease_test(t.large[v].matrix()))
+                          t.spread[v] = 1.0f;
+                        if (t.corner_spread[v] < 1.0f && !runs_corner_test(t.small[v].matrix()))
+                          t.corner_spread[v] = 1.0f;
+                      }
+                    });
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, undecided.size(), 64),
                     [&](const auto& range) {
                       cancel.check();

@@ -116,15 +116,11 @@ struct Classification {
 /// ScaleAware in two steps, to twice that length and then to it; the second step's vertices
 /// (about 3/4 of them) are listed in `interpolated` as (vertex, a, b), the edge they split, in
 /// the order they were made. vote_tensors() integrates only the small disk at them and takes
-/// their large scale from a and b: the large kernel (sigma / 3 wide) varies little over one
-/// edge of sigma, and the large gathers (~86 faces each) were most of the tensor voting's time.
-/// Where the parents' cluster values straddle a threshold the vertex is integrated in full
-/// (~4% of them on FANDISK). Against integrating every vertex, bench/run_classification.sh at
-/// N = 1000, 2000 and 10,000 on 25 meshes and shapes gives the same corners on the generated
-/// CAD shapes and FANDISK, SOCKET 57 / 110 / 116 corners hit (was 56 / 111 / 116), FANDISK
-/// precision 89.5 / 98.7 / 97.6% (was 88.5 / 99.1 / 97.0), bunny sharp 7.2 / 7.0 / 5.5% (was
-/// 7.6 / 6.8 / 5.7); the tensor voting on FANDISK at N = 20,000, one thread, 1.8-2.5 s ->
-/// 1.3 s. `renumber`: the vertices in Z order (reorder_along_z_curve), `interpolated` numbered so.
+/// their large scale from a and b (the large kernel, sigma / 3 wide, varies little over one
+/// edge of sigma), except where the parents' cluster values straddle a threshold: those are
+/// integrated in full. Why, and what it was measured against: docs/classification.md,
+/// "Scales". `renumber`: the vertices in Z order (reorder_along_z_curve), `interpolated`
+/// numbered so.
 struct VoteMesh {
   SubdividedMesh refined;
   std::vector<std::array<Index, 3>> interpolated;
