@@ -630,30 +630,70 @@ SymmetricTensor SymmetricTensor::mean(const SymmetricTensor& a, const SymmetricT
   return m;
 }
 
-void interpolate_tensors(VoteTensors& tensors, const std::vector<std::array<Index, 2>>& parents) {
-  for (auto* field : {&tensors.large, &tensors.small}) {
-    field->reserve(field->size() + parents.size());
-    for (const auto& [a, b] : parents)
-      field->push_back(SymmetricTensor::mean((*field)[a], (*field)[b]));
-  }
-  for (auto* field : {&tensors.spread, &tensors.corner_spread})
-    if (!field->empty())
-      for (const auto& [a, b] : parents) field->push_back(0.5f * ((*field)[a] + (*field)[b]));
+namespace {
+
+float mean(float a, float b) { return 0.5f * (a + b); }
+SymmetricTensor mean(const SymmetricTensor& a, const SymmetricTensor& b) {
+  return SymmetricTensor::mean(a, b);
 }
 
-void permute(VoteTensors& tensors, const std::vector<Index>& order) {
-  auto apply = [&](auto& field) {
-    if (field.empty()) return;
-    std::remove_reference_t<decltype(field)> moved(order.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 8192), [&](const auto& r) {
-      for (std::size_t i = r.begin(); i != r.end(); ++i) moved[i] = field[order[i]];
-    });
-    field = std::move(moved);
+/// Vertex v's value of one TensorField field: stored, or the mean at its two sources.
+template <class T>
+T field_at(const std::vector<T>& field, std::span<const std::array<Index, 2>> sources,
+           std::size_t v) {
+  if (sources.empty()) return field[v];
+  const auto [a, b] = sources[v];
+  return a == b ? field[a] : mean(field[a], field[b]);
+}
+
+/// new[i] = field[order[i]], in parallel.
+template <class T>
+void permute_vector(std::vector<T>& field, const std::vector<Index>& order) {
+  if (field.empty()) return;
+  std::vector<T> moved(order.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 8192), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) moved[i] = field[order[i]];
+  });
+  field = std::move(moved);
+}
+
+}  // namespace
+
+TensorField extend_to_midpoints(VoteTensors vote, std::size_t vote_count,
+                                const std::vector<std::array<Index, 2>>& parents) {
+  TensorField field{std::move(vote), {}};
+  VoteTensors& t = field.vote;
+  const bool one_level = std::all_of(parents.begin(), parents.end(), [&](const auto& p) {
+    return p[0] < vote_count && p[1] < vote_count;
+  });
+  if (one_level) {
+    field.sources.reserve(vote_count + parents.size());
+    for (std::size_t v = 0; v < vote_count; ++v)
+      field.sources.push_back({static_cast<Index>(v), static_cast<Index>(v)});
+    field.sources.insert(field.sources.end(), parents.begin(), parents.end());
+    return field;
+  }
+  auto extend = [&](auto& values) {  // level by level: a parent may be a midpoint itself
+    if (values.empty()) return;
+    values.reserve(values.size() + parents.size());
+    for (const auto& [a, b] : parents) values.push_back(mean(values[a], values[b]));
   };
-  apply(tensors.large);
-  apply(tensors.small);
-  apply(tensors.spread);
-  apply(tensors.corner_spread);
+  extend(t.large);
+  extend(t.small);
+  extend(t.spread);
+  extend(t.corner_spread);
+  return field;
+}
+
+void permute(TensorField& field, const std::vector<Index>& order) {
+  if (!field.sources.empty()) {
+    permute_vector(field.sources, order);
+    return;
+  }
+  permute_vector(field.vote.large, order);
+  permute_vector(field.vote.small, order);
+  permute_vector(field.vote.spread, order);
+  permute_vector(field.vote.corner_spread, order);
 }
 
 namespace {
@@ -716,11 +756,14 @@ Vec3 crease_direction(const Eigen::Matrix3d& tensor) {
 }  // namespace
 
 Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
-                                 VoteTensors tensors, double sigma,
+                                 TensorField field, double sigma,
                                  const ClassificationOptions& options) {
   const std::size_t n = mesh.positions.size();
-  if (tensors.large.size() != n || tensors.small.size() != n ||
-      (!tensors.spread.empty() && tensors.spread.size() != n) ||
+  VoteTensors& tensors = field.vote;
+  const std::span<const std::array<Index, 2>> sources = field.sources;
+  const std::size_t stored = sources.empty() ? n : tensors.large.size();
+  if ((!sources.empty() && sources.size() != n) || tensors.large.size() != stored ||
+      tensors.small.size() != stored || (!tensors.spread.empty() && tensors.spread.size() != stored) ||
       tensors.corner_spread.size() != tensors.spread.size())
     throw Error(ErrorCode::Internal, "classify_vertices: one tensor per vertex expected");
   const bool scale_aware = options.classifier == Classifier::ScaleAware;
@@ -741,7 +784,7 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
     options.cancel.check();
     for (std::size_t v = range.begin(); v != range.end(); ++v) {
-      const auto ev = normalised_eigenvalues(tensors.large[v].matrix());
+      const auto ev = normalised_eigenvalues(field_at(tensors.large, sources, v).matrix());
       result.eigenvalues[v] = ev;
       if (!scale_aware) {  // the paper's thresholds on the one tensor
         corner_strength[v] = ev[2];
@@ -754,13 +797,13 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
       }
       // Only bend vertices become candidates, and the saliencies are compared among candidates.
       if (!is_bend[v]) continue;
-      const auto small = normalised_eigenvalues(tensors.small[v].matrix());
+      const auto small = normalised_eigenvalues(field_at(tensors.small, sources, v).matrix());
       const double crease_small = small[1] - small[2];
       const double crease_large = ev[1] - ev[2];
       crease_saliency[v] = crease_small;
       corner_strength[v] = small[2];
       const bool separated =
-          tensors.spread.empty() || tensors.spread[v] <= options.max_cluster_spread;
+          tensors.spread.empty() || field_at(tensors.spread, sources, v) <= options.max_cluster_spread;
       const bool salient = crease_small >= options.sharp_threshold &&
                            crease_small >= options.concentration * crease_large;
       // A corner persists across the scales: concentrated (not curvature, which grows with
@@ -768,7 +811,8 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
       const bool corner =
           small[2] >= options.corner_threshold_small && small[2] >= options.concentration * ev[2] &&
           ev[2] >= options.persistence * small[2] &&
-          (tensors.corner_spread.empty() || tensors.corner_spread[v] <= options.max_corner_spread);
+          (tensors.corner_spread.empty() ||
+           field_at(tensors.corner_spread, sources, v) <= options.max_corner_spread);
       sharp_candidate[v] = salient && separated;
       unseparated[v] = salient && !separated;
       corner_candidate[v] = corner;
@@ -789,7 +833,7 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
       for (std::size_t v = range.begin(); v != range.end(); ++v) {
         if (!sharp_candidate[v]) continue;
-        const Vec3 along = crease_direction(tensors.small[v].matrix());
+        const Vec3 along = crease_direction(field_at(tensors.small, sources, v).matrix());
         const Vec3& p = mesh.positions[v];
         const bool keep =
             std::none_of(adjacency.neighbors(static_cast<Index>(v)).begin(),
@@ -854,8 +898,8 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   const VertexAdjacency vote_adjacency(vote.refined.mesh);
   Classification c = classify_vertices(
       mesh, adjacency,
-      vote_tensors(vote.refined.mesh, vote_adjacency, mesh.positions.size(), sigma, options), sigma,
-      options);
+      {vote_tensors(vote.refined.mesh, vote_adjacency, mesh.positions.size(), sigma, options), {}},
+      sigma, options);
   c.vote_vertices = vote.refined.mesh.positions.size();
   return c;
 }

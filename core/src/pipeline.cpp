@@ -227,21 +227,22 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   report.timings.subdivide = clock.lap();
   finish_stage(options, "subdivide", report.timings.subdivide);
 
-  // Vote-first: the tensors integrated on the vote mesh, interpolated to M_sub's new vertices.
-  VoteTensors tensors;
+  // Vote-first: the tensors integrated on the vote mesh, read at M_sub's new vertices as the
+  // mean of their parents' (TensorField).
+  TensorField tensors;
   std::size_t vote_vertices = 0;
   if (meshes.vote) {
     {
       const TriangleMesh& vote_mesh = meshes.vote->refined.mesh;
       const VertexAdjacency vote_adjacency(vote_mesh);
       vote_vertices = vote_mesh.positions.size();
-      tensors = vote_tensors(vote_mesh, vote_adjacency, vote_vertices, sigma,
-                             options.classification, meshes.vote->interpolated);
+      tensors = extend_to_midpoints(vote_tensors(vote_mesh, vote_adjacency, vote_vertices, sigma,
+                                                 options.classification, meshes.vote->interpolated),
+                                    vote_vertices, sub.parents);
     }
     meshes.vote.reset();  // its tensors are all classification needs from it
-    interpolate_tensors(tensors, sub.parents);
   }
-  release(sub.parents);  // nothing after the tensor interpolation reads them
+  release(sub.parents);  // nothing after the tensor field reads them
   // M_sub renumbered along a Z curve: subdivision appends midpoints in split order, scattered
   // over the surface, and every later stage searches neighbourhoods of it.
   permute(tensors, reorder_along_z_curve(sub.mesh, report.h_sub));

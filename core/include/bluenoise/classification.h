@@ -193,19 +193,30 @@ struct VoteTensors {
                                        double sigma, const ClassificationOptions& options,
                                        std::span<const std::array<Index, 3>> interpolated = {});
 
-/// Extends per-vertex tensors to midpoint-subdivision vertices: vertex first + i gets the mean
-/// of its parents' tensors (linear interpolation along the edges of the coarser mesh).
-void interpolate_tensors(VoteTensors& tensors, const std::vector<std::array<Index, 2>>& parents);
+/// M_sub's tensors without a copy per M_sub vertex: vertex v takes the entry-wise mean of the
+/// vote tensors at sources[v] = (a, b), a == b for a vote vertex itself (linear interpolation
+/// along the vote mesh's edges). 8 bytes per M_sub vertex instead of 56, at the
+/// classification's memory peak (docs/performance.md).
+struct TensorField {
+  VoteTensors vote;
+  std::vector<std::array<Index, 2>> sources;  ///< empty: `vote` holds one tensor per vertex
+};
+
+/// The field over a midpoint subdivision of the vote mesh: vertex vote_count + i split the edge
+/// parents[i]. When a parent is itself a midpoint (more than one level), the tensors are
+/// interpolated level by level into `vote` instead and `sources` stays empty.
+[[nodiscard]] TensorField extend_to_midpoints(VoteTensors vote, std::size_t vote_count,
+                                              const std::vector<std::array<Index, 2>>& parents);
 
 /// Follows a renumbering of the vertices (reorder_along_z_curve): vertex i gets the tensors of
-/// old vertex order[i]. Empty fields stay empty.
-void permute(VoteTensors& tensors, const std::vector<Index>& order);
+/// old vertex order[i].
+void permute(TensorField& field, const std::vector<Index>& order);
 
 /// Classifies the vertices of `mesh` (M_sub) from their tensors (see Classifier). Takes the
 /// tensors by value, so a caller that moves them in has each field freed once it is read.
 [[nodiscard]] Classification classify_vertices(const TriangleMesh& mesh,
                                                const VertexAdjacency& adjacency,
-                                               VoteTensors tensors, double sigma,
+                                               TensorField tensors, double sigma,
                                                const ClassificationOptions& options);
 
 /// The one-call form: tensors integrated on `mesh` refined to the vote resolution (or on `mesh`
