@@ -141,33 +141,60 @@ PipelineOptions resolved(const PipelineOptions& requested, double area) {
   return options;
 }
 
-SamplingMeshes build_meshes(const TriangleMesh& mesh, const PipelineOptions& options, double area,
-                            double bbox_diagonal) {
-  SamplingMeshes out;
-  SubdivisionOptions sub_options{.mode = options.subdivision,
-                                 .levels = options.subdivision_levels,
-                                 .max_vertices = options.max_subdivided_vertices,
-                                 .cancel = options.sampling.cancel};
+/// What the subdivide stage builds, decided before anything is built.
+struct MeshPlan {
+  SubdivisionOptions sub_options;
+  double h_sub = 0.0;  ///< auto: M_sub's target longest edge; uniform: 0
+  double sigma = 0.0;  ///< classification's sigma; 0 with FeatureMode::Uniform
+  /// M_sub is finer than the vote mesh: the vote mesh is built first and refined into M_sub,
+  /// so the tensors are integrated once at the vote resolution and interpolated to the new
+  /// vertices, and classification costs O(|M_sub|) however large N is.
+  bool vote_first = false;
+};
+
+MeshPlan plan_meshes(const PipelineOptions& options, double area, double bbox_diagonal) {
+  MeshPlan plan;
+  plan.sub_options = {.mode = options.subdivision,
+                      .levels = options.subdivision_levels,
+                      .max_vertices = options.max_subdivided_vertices,
+                      .cancel = options.sampling.cancel};
   if (options.subdivision == SubdivisionMode::Auto) {
     const double r_min =
         minimum_radius(area, options.sampling.target_samples, options.sampling.alpha);
-    sub_options.max_edge_length = options.auto_edge_fraction * r_min;
-    out.h_sub = sub_options.max_edge_length;
+    plan.sub_options.max_edge_length = options.auto_edge_fraction * r_min;
+    plan.h_sub = plan.sub_options.max_edge_length;
   }
   const bool classify = options.features == FeatureMode::Classify;
-  out.sigma = classify ? resolve_sigma(options.classification, bbox_diagonal) : 0;
-  const double h_vote = vote_edge_length(options.classification, out.sigma);
+  plan.sigma = classify ? resolve_sigma(options.classification, bbox_diagonal) : 0;
+  plan.vote_first = classify && options.subdivision == SubdivisionMode::Auto &&
+                    plan.sub_options.max_edge_length <
+                        vote_edge_length(options.classification, plan.sigma);
+  return plan;
+}
 
-  // When M_sub is finer than the vote mesh, build the vote mesh first and refine it into M_sub:
-  // the tensors are then integrated once at the vote resolution and interpolated to the new
-  // vertices, so classification costs O(|M_sub|) however large N is.
-  const bool vote_first = classify && options.subdivision == SubdivisionMode::Auto &&
-                          sub_options.max_edge_length < h_vote;
-  if (vote_first)  // renumbered along a Z curve: see run_pipeline
-    out.vote = build_vote_mesh(mesh, out.sigma, options.classification,
-                               options.max_subdivided_vertices, true);
-  sub_options.source_from_bisection = vote_first && out.vote->refined.from_bisection;
-  out.sub = subdivide_midpoint(vote_first ? out.vote->refined.mesh : mesh, sub_options);
+/// The vote mesh (renumbered along a Z curve: see run_pipeline) when the plan has one.
+std::optional<VoteMesh> vote_mesh_of(const TriangleMesh& mesh, const MeshPlan& plan,
+                                     const PipelineOptions& options) {
+  if (!plan.vote_first) return std::nullopt;
+  return build_vote_mesh(mesh, plan.sigma, options.classification,
+                         options.max_subdivided_vertices, true);
+}
+
+/// M_sub: `mesh` refined, or the vote mesh refined when there is one.
+SubdividedMesh sub_mesh_of(const TriangleMesh& mesh, const std::optional<VoteMesh>& vote,
+                           MeshPlan plan) {
+  plan.sub_options.source_from_bisection = vote && vote->refined.from_bisection;
+  return subdivide_midpoint(vote ? vote->refined.mesh : mesh, plan.sub_options);
+}
+
+SamplingMeshes build_meshes(const TriangleMesh& mesh, const PipelineOptions& options, double area,
+                            double bbox_diagonal) {
+  const MeshPlan plan = plan_meshes(options, area, bbox_diagonal);
+  SamplingMeshes out;
+  out.h_sub = plan.h_sub;
+  out.sigma = plan.sigma;
+  out.vote = vote_mesh_of(mesh, plan, options);
+  out.sub = sub_mesh_of(mesh, out.vote, plan);
   return out;
 }
 
@@ -215,33 +242,37 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   if (!(report.area > 0.0))
     throw Error(ErrorCode::InvalidInput, "the mesh has zero area: nothing to sample");
 
+  // The vote mesh's tensors are integrated before M_sub exists, and M_sub is built once the
+  // vote mesh's adjacency and face data are gone, so the two stages' arrays are never alive
+  // together (docs/performance.md). Each stage's time is the sum of its parts.
   Stopwatch clock;
-  SamplingMeshes meshes = build_meshes(mesh, options, report.area, report.bbox_diagonal);
-  SubdividedMesh& sub = meshes.sub;
+  const MeshPlan plan = plan_meshes(options, report.area, report.bbox_diagonal);
+  std::optional<VoteMesh> vote = vote_mesh_of(mesh, plan, options);
+  report.timings.subdivide = clock.lap();
+  VoteTensors vote_field;
+  std::size_t vote_vertices = 0;
+  if (vote) {
+    const VertexAdjacency vote_adjacency(vote->refined.mesh);
+    vote_vertices = vote->refined.mesh.positions.size();
+    vote_field = vote_tensors(vote->refined.mesh, vote_adjacency, vote_vertices, plan.sigma,
+                              options.classification, vote->interpolated);
+  }
+  report.timings.classify = clock.lap();
+  SubdividedMesh sub = sub_mesh_of(mesh, vote, plan);
+  vote.reset();  // its tensors are all classification needs from it
   const bool classify = options.features == FeatureMode::Classify;
-  const double sigma = meshes.sigma;
-  report.h_sub = meshes.h_sub;
+  const double sigma = plan.sigma;
+  report.h_sub = plan.h_sub;
   report.subdivided_vertices = sub.mesh.positions.size();
   report.subdivided_triangles = sub.mesh.triangles.size();
   report.subdivided_longest_edge = sub.longest_edge;
-  report.timings.subdivide = clock.lap();
+  report.timings.subdivide += clock.lap();
   finish_stage(options, "subdivide", report.timings.subdivide);
 
-  // Vote-first: the tensors integrated on the vote mesh, read at M_sub's new vertices as the
-  // mean of their parents' (TensorField).
+  // Vote-first: M_sub's new vertices read the vote tensors as the mean of their parents'.
   TensorField tensors;
-  std::size_t vote_vertices = 0;
-  if (meshes.vote) {
-    {
-      const TriangleMesh& vote_mesh = meshes.vote->refined.mesh;
-      const VertexAdjacency vote_adjacency(vote_mesh);
-      vote_vertices = vote_mesh.positions.size();
-      tensors = extend_to_midpoints(vote_tensors(vote_mesh, vote_adjacency, vote_vertices, sigma,
-                                                 options.classification, meshes.vote->interpolated),
-                                    vote_vertices, sub.parents);
-    }
-    meshes.vote.reset();  // its tensors are all classification needs from it
-  }
+  if (vote_vertices > 0)
+    tensors = extend_to_midpoints(std::move(vote_field), vote_vertices, sub.parents);
   release(sub.parents);  // nothing after the tensor field reads them
   // M_sub renumbered along a Z curve: subdivision appends midpoints in split order, scattered
   // over the surface, and every later stage searches neighbourhoods of it.
@@ -262,7 +293,7 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   report.sigma = classification.sigma;
   report.vote_vertices = classification.vote_vertices;
   report.vertex_classes = classification.counts;
-  report.timings.classify = clock.lap();
+  report.timings.classify += clock.lap();
   finish_stage(options, "classify", report.timings.classify);
 
   CountedSampling sampled = sample_to_count(sub.mesh, adjacency, classification, report.area,
