@@ -700,13 +700,37 @@ namespace {
 
 /// Non-maximum suppression: a corner is the strongest candidate (by `strength`) within `sigma`;
 /// the others keep the class given before (sharp: they sit on the creases meeting there).
+/// Values known only at the vertices where `where` is set, in vertex order: the saliencies the
+/// candidates are compared by, without a double per M_sub vertex at the classification's memory
+/// peak. value(v) is computed in parallel, once per such vertex.
+class SparseValues {
+ public:
+  template <class Value>
+  SparseValues(const std::vector<std::uint8_t>& where, Value value) {
+    for (std::size_t v = 0; v < where.size(); ++v)
+      if (where[v]) vertices_.push_back(static_cast<Index>(v));
+    values_.resize(vertices_.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertices_.size(), 256), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) values_[i] = value(vertices_[i]);
+    });
+  }
+  /// v must be one of the vertices.
+  [[nodiscard]] double operator[](Index v) const {
+    return values_[static_cast<std::size_t>(
+        std::lower_bound(vertices_.begin(), vertices_.end(), v) - vertices_.begin())];
+  }
+  [[nodiscard]] const std::vector<Index>& vertices() const { return vertices_; }
+
+ private:
+  std::vector<Index> vertices_;
+  std::vector<double> values_;
+};
+
 void keep_strongest_corners(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                             const FaceData& faces, double sigma,
-                            const std::vector<std::uint8_t>& candidate,
-                            const std::vector<double>& strength, Classification& result) {
-  std::vector<Index> candidates;
-  for (std::size_t v = 0; v < candidate.size(); ++v)
-    if (candidate[v]) candidates.push_back(static_cast<Index>(v));
+                            const std::vector<std::uint8_t>& candidate, const SparseValues& strength,
+                            Classification& result) {
+  const std::vector<Index>& candidates = strength.vertices();
   Neighbourhood neighbourhood(mesh, adjacency, faces, sigma);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, candidates.size(), 16), [&](const auto& r) {
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
@@ -777,7 +801,6 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   const FaceData faces = scale_aware ? FaceData{} : face_data(mesh, false);
   const std::vector<std::uint8_t> is_bend = bend_vertices(mesh, adjacency);
   std::vector<std::uint8_t> corner_candidate(n, 0), sharp_candidate(n, 0), unseparated(n, 0);
-  std::vector<double> corner_strength(n, 0.0), crease_saliency(n, 0.0);
   const double ring_sharp = options.ring_fraction * options.sharp_threshold;
   const double ring_corner = options.ring_fraction * options.corner_threshold;
 
@@ -787,7 +810,6 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
       const auto ev = normalised_eigenvalues(field_at(tensors.large, sources, v).matrix());
       result.eigenvalues[v] = ev;
       if (!scale_aware) {  // the paper's thresholds on the one tensor
-        corner_strength[v] = ev[2];
         if (!is_bend[v] || ev[1] < ring_sharp) continue;
         const auto ring_ev = ring_eigenvalues(adjacency, faces, static_cast<Index>(v));
         if (ev[1] >= options.sharp_threshold && ring_ev[1] >= ring_sharp)
@@ -800,8 +822,6 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
       const auto small = normalised_eigenvalues(field_at(tensors.small, sources, v).matrix());
       const double crease_small = small[1] - small[2];
       const double crease_large = ev[1] - ev[2];
-      crease_saliency[v] = crease_small;
-      corner_strength[v] = small[2];
       const bool separated =
           tensors.spread.empty() || field_at(tensors.spread, sources, v) <= options.max_cluster_spread;
       const bool salient = crease_small >= options.sharp_threshold &&
@@ -822,31 +842,41 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   std::vector<SymmetricTensor>().swap(tensors.large);
   std::vector<float>().swap(tensors.spread);
   std::vector<float>().swap(tensors.corner_spread);
+  auto small_eigenvalues = [&](Index v) {
+    return normalised_eigenvalues(field_at(tensors.small, sources, v).matrix());
+  };
   if (scale_aware) {
     mark_creases_at_corners(mesh, adjacency, faces, sigma, corner_candidate, unseparated,
                             sharp_candidate);
+    const SparseValues crease_saliency(sharp_candidate, [&](Index v) {
+      const auto small = small_eigenvalues(v);
+      return small[1] - small[2];
+    });
     // Thinning across the crease (non-maximum suppression among the candidates): a sharp vertex
     // has the largest small-scale crease saliency among the candidate M_sub neighbours lying
     // across the crease direction (more than 60 degrees off it). Only candidates compete, so a
     // maximum inside a flat facet of a fillet (not a bend of M_sub) does not suppress the bend
     // vertices beside it.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
-      for (std::size_t v = range.begin(); v != range.end(); ++v) {
-        if (!sharp_candidate[v]) continue;
+    const std::vector<Index>& candidates = crease_saliency.vertices();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, candidates.size(), 256), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        const Index v = candidates[i];
         const Vec3 along = crease_direction(field_at(tensors.small, sources, v).matrix());
         const Vec3& p = mesh.positions[v];
-        const bool keep =
-            std::none_of(adjacency.neighbors(static_cast<Index>(v)).begin(),
-                         adjacency.neighbors(static_cast<Index>(v)).end(), [&](Index u) {
-                           const Vec3 d = mesh.positions[u] - p;
-                           return sharp_candidate[u] && std::abs(d.dot(along)) < 0.5 * d.norm() &&
-                                  crease_saliency[u] > crease_saliency[v];
-                         });
+        const bool keep = std::none_of(
+            adjacency.neighbors(v).begin(), adjacency.neighbors(v).end(), [&](Index u) {
+              const Vec3 d = mesh.positions[u] - p;
+              return sharp_candidate[u] && std::abs(d.dot(along)) < 0.5 * d.norm() &&
+                     crease_saliency[u] > crease_saliency[v];
+            });
         if (keep) result.classes[v] = VertexClass::Sharp;
       }
     });
   }
   const double separation = scale_aware ? options.corner_separation * sigma : sigma;
+  const SparseValues corner_strength(corner_candidate, [&](Index v) {
+    return scale_aware ? small_eigenvalues(v)[2] : result.eigenvalues[v][2];
+  });
   keep_strongest_corners(mesh, adjacency, faces, separation, corner_candidate, corner_strength,
                          result);
   for (VertexClass c : result.classes) ++result.counts[static_cast<std::size_t>(c)];

@@ -72,12 +72,15 @@ struct CountedSampling : SamplingResult {
 /// redone at a corrected alpha (at most kCountCorrections times), keeping the pass closest to N.
 /// An explicit alpha, and exact mode, sample once at the given (or calibrated) alpha.
 /// `sampling.alpha` returns the alpha of the pass kept.
+/// classification.eigenvalues is freed once the sampler holds its radius field, the only thing
+/// read from them (24 B per M_sub vertex at the sampling stage's memory peak).
 CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& adjacency,
-                                const Classification& classification, double area,
-                                bool explicit_alpha, SamplingOptions& sampling) {
+                                Classification& classification, double area, bool explicit_alpha,
+                                SamplingOptions& sampling) {
   const bool normalise = !explicit_alpha && sampling.count == CountMode::Approximate;
   const auto target = static_cast<double>(sampling.target_samples);
   Sampler sampler(sub, adjacency, classification, sampling);
+  release(classification.eigenvalues);
   CountModel model;
   if (normalise) {
     const double r_min = minimum_radius(area, sampling.target_samples, 1.0);

@@ -110,29 +110,46 @@ Pass throw_darts(ConflictRegion& region, const std::vector<Index>& order,
   return pass;
 }
 
-/// For each corner, the distance (conflict metric) to the nearest other corner (either
-/// direction), searched up to `reach`; infinity for other vertices and for isolated corners.
-std::vector<double> corner_gaps(ConflictRegion& region, const Classification& classification,
-                                double reach) {
-  std::vector<double> gaps(classification.classes.size(), GeodesicSearch::kInfinity);
-  for (std::size_t c = 0; c < gaps.size(); ++c) {
-    if (classification.classes[c] != VertexClass::Corner) continue;
-    for (const auto& [u, d] : region.around(static_cast<Index>(c), reach)) {
+/// For each corner with another corner within `reach`, the distance (conflict metric) to the
+/// nearest other corner (either direction), as (corner, distance) in vertex order. Sparse: a
+/// vector over M_sub would be 8 B per vertex at the sampling stage's memory peak.
+using CornerGaps = std::vector<std::pair<Index, double>>;
+CornerGaps corner_gaps(ConflictRegion& region, const Classification& classification,
+                       double reach) {
+  std::vector<Index> corners;
+  for (std::size_t v = 0; v < classification.classes.size(); ++v)
+    if (classification.classes[v] == VertexClass::Corner) corners.push_back(static_cast<Index>(v));
+  std::vector<double> gap(corners.size(), GeodesicSearch::kInfinity);
+  auto rank = [&](Index c) {
+    return static_cast<std::size_t>(std::lower_bound(corners.begin(), corners.end(), c) -
+                                    corners.begin());
+  };
+  for (std::size_t i = 0; i < corners.size(); ++i) {
+    const Index c = corners[i];
+    for (const auto& [u, d] : region.around(c, reach)) {
       if (u == c || classification.classes[u] != VertexClass::Corner || !(d < reach)) continue;
-      gaps[c] = std::min(gaps[c], d);
-      gaps[u] = std::min(gaps[u], d);
+      gap[i] = std::min(gap[i], d);
+      gap[rank(u)] = std::min(gap[rank(u)], d);
     }
   }
+  CornerGaps gaps;
+  for (std::size_t i = 0; i < corners.size(); ++i)
+    if (gap[i] < GeodesicSearch::kInfinity) gaps.emplace_back(corners[i], gap[i]);
   return gaps;
 }
 
-/// scale * R(v), except that a corner's radius never reaches the nearest other corner: every
-/// corner of the input is a sample, and the conflict rule still holds between corners.
-std::vector<double> scaled_radii(const std::vector<double>& radii, const std::vector<double>& gaps,
-                                 double scale) {
-  std::vector<double> scaled(radii.size());
-  for (std::size_t v = 0; v < radii.size(); ++v)
-    scaled[v] = std::min(scale * radii[v], gaps[v] * (1.0 - 1e-9));
+/// The radius of a pass, scale * R(v) with R(v) = r_min * unit_radius(v), except that a corner's
+/// radius never reaches the nearest other corner: every corner of the input is a sample, and the
+/// conflict rule still holds between corners.
+double capped_radius(double scale, double r_min, double unit_radius, double gap) {
+  return std::min(scale * (r_min * unit_radius), gap * (1.0 - 1e-9));
+}
+
+std::vector<double> scaled_radii(const std::vector<double>& unit_radii, double r_min,
+                                 const CornerGaps& gaps, double scale) {
+  std::vector<double> scaled(unit_radii.size());
+  for (std::size_t v = 0; v < unit_radii.size(); ++v) scaled[v] = scale * (r_min * unit_radii[v]);
+  for (const auto& [v, gap] : gaps) scaled[v] = capped_radius(scale, r_min, unit_radii[v], gap);
   return scaled;
 }
 
@@ -217,6 +234,9 @@ Sampler::Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
       fixed_(options),
       area_(surface_area(mesh)),
       unit_radii_(vertex_radii(classification, 1.0, options.c)),
+      max_unit_radius_(unit_radii_.empty()
+                           ? 0.0
+                           : *std::max_element(unit_radii_.begin(), unit_radii_.end())),
       order_(candidate_order(classification, options.seed)),
       search_(mesh, adjacency, options.geodesic),
       taken_(mesh.positions.size(), 0) {}
@@ -242,7 +262,7 @@ SamplingResult Sampler::sample(const SamplingOptions& options) {
                                       " vertices; use a finer --subdivision");
   SamplingResult result;
   result.r_min = minimum_radius(area_, target, options.alpha);
-  const std::vector<double> radii = this->radii(result.r_min);
+  const double r_min = result.r_min;
   const Classification& classification = classification_;
   const TriangleMesh& mesh = mesh_;
   const std::vector<Index>& order = order_;
@@ -255,11 +275,11 @@ SamplingResult Sampler::sample(const SamplingOptions& options) {
   // compete under the ordinary conflict rule (no cap).
   const bool exact = options.count == CountMode::Exact;
   double scale = exact ? 1.04 : 1.0;
-  std::vector<double> gaps =
-      corner_gaps(region, classification, 2.0 * *std::max_element(radii.begin(), radii.end()));
-  if (exact && classification.counts[0] >= target)
-    std::fill(gaps.begin(), gaps.end(), GeodesicSearch::kInfinity);
-  Pass pass = throw_darts(region, order, scaled_radii(radii, gaps, scale), taken, options.cancel);
+  // r_min * max(unit radius) is the largest radius: multiplying by r_min > 0 keeps the order.
+  CornerGaps gaps = corner_gaps(region, classification, 2.0 * (r_min * max_unit_radius_));
+  if (exact && classification.counts[0] >= target) gaps.clear();
+  Pass pass =
+      throw_darts(region, order, scaled_radii(unit_radii_, r_min, gaps, scale), taken, options.cancel);
   result.trials = pass.trials;
   result.passes = 1;
   if (exact) {
@@ -267,16 +287,17 @@ SamplingResult Sampler::sample(const SamplingOptions& options) {
       if (result.passes == 64)
         throw Error(ErrorCode::Internal,
                     "exact mode did not converge to " + std::to_string(target) + " samples");
-      if (result.passes == 8) std::fill(gaps.begin(), gaps.end(), GeodesicSearch::kInfinity);
+      if (result.passes == 8) gaps.clear();
       scale *=
           1.02 * std::sqrt(static_cast<double>(pass.samples.size()) / static_cast<double>(target));
-      pass = throw_darts(region, order, scaled_radii(radii, gaps, scale), taken, options.cancel);
+      pass = throw_darts(region, order, scaled_radii(unit_radii_, r_min, gaps, scale), taken,
+                         options.cancel);
       result.trials += pass.trials;
       ++result.passes;
     }
     const std::size_t before = pass.samples.size();
     const double ratio =
-        insert_farthest(region, radii, target, pass.samples, taken, options.cancel);
+        insert_farthest(region, radii(r_min), target, pass.samples, taken, options.cancel);
     result.inserted = pass.samples.size() - before;
     // The smallest key is a quotient chord / max(R); scaling R by it can round one ulp above the
     // chord, so the written scale stays a relative 1e-12 below it (the rule then holds in double).
@@ -284,13 +305,16 @@ SamplingResult Sampler::sample(const SamplingOptions& options) {
   }
 
   result.vertices = std::move(pass.samples);
-  const std::vector<double> final_radii = scaled_radii(radii, gaps, result.radius_scale);
   SampleSet& s = result.samples;
   for (Index v : result.vertices) {
+    const auto gap = std::lower_bound(gaps.begin(), gaps.end(), std::pair{v, 0.0});
     s.positions.push_back(mesh.positions[v]);
     s.normals.push_back(vertex_normal(mesh, adjacency_, v));
     s.classes.push_back(classification.classes[v]);
-    s.radii.push_back(final_radii[v]);
+    s.radii.push_back(capped_radius(result.radius_scale, r_min, unit_radii_[v],
+                                    gap != gaps.end() && gap->first == v
+                                        ? gap->second
+                                        : GeodesicSearch::kInfinity));
     ++result.counts[static_cast<std::size_t>(classification.classes[v])];
   }
   return result;

@@ -113,6 +113,7 @@ class Sampler {
   SamplingOptions fixed_;
   double area_;
   std::vector<double> unit_radii_;
+  double max_unit_radius_;
   std::vector<Index> order_;
   GeodesicSearch search_;
   std::vector<std::uint8_t> taken_;
