@@ -72,15 +72,16 @@ struct CountedSampling : SamplingResult {
 /// redone at a corrected alpha (at most kCountCorrections times), keeping the pass closest to N.
 /// An explicit alpha, and exact mode, sample once at the given (or calibrated) alpha.
 /// `sampling.alpha` returns the alpha of the pass kept.
-/// classification.eigenvalues is freed once the sampler holds its radius field, the only thing
-/// read from them (24 B per M_sub vertex at the sampling stage's memory peak).
+/// classification.eigenvalues is freed once the radius field is computed from them, before the
+/// sampler allocates its search (24 B per M_sub vertex at the sampling stage's memory peak).
 CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& adjacency,
                                 Classification& classification, double area, bool explicit_alpha,
                                 SamplingOptions& sampling) {
   const bool normalise = !explicit_alpha && sampling.count == CountMode::Approximate;
   const auto target = static_cast<double>(sampling.target_samples);
-  Sampler sampler(sub, adjacency, classification, sampling);
+  std::vector<double> unit_radii = vertex_radii(classification, 1.0, sampling.c);
   release(classification.eigenvalues);
+  Sampler sampler(sub, adjacency, classification, std::move(unit_radii), sampling);
   CountModel model;
   if (normalise) {
     const double r_min = minimum_radius(area, sampling.target_samples, 1.0);

@@ -228,18 +228,27 @@ SamplingResult sample_surface(const TriangleMesh& mesh, const VertexAdjacency& a
 
 Sampler::Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                  const Classification& classification, const SamplingOptions& options)
+    : Sampler(mesh, adjacency, classification, vertex_radii(classification, 1.0, options.c),
+              options) {}
+
+Sampler::Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                 const Classification& classification, std::vector<double> unit_radii,
+                 const SamplingOptions& options)
     : mesh_(mesh),
       adjacency_(adjacency),
       classification_(classification),
       fixed_(options),
       area_(surface_area(mesh)),
-      unit_radii_(vertex_radii(classification, 1.0, options.c)),
+      unit_radii_(std::move(unit_radii)),
       max_unit_radius_(unit_radii_.empty()
                            ? 0.0
                            : *std::max_element(unit_radii_.begin(), unit_radii_.end())),
       order_(candidate_order(classification, options.seed)),
       search_(mesh, adjacency, options.geodesic),
-      taken_(mesh.positions.size(), 0) {}
+      taken_(mesh.positions.size(), 0) {
+  if (unit_radii_.size() != mesh.positions.size())
+    throw Error(ErrorCode::Internal, "Sampler: one radius per vertex expected");
+}
 
 std::vector<double> Sampler::radii(double r_min) const {
   // r_min * (R / R_min at R_min = 1) is r_min * (exp + exp), as vertex_radii() computes it.

@@ -98,6 +98,12 @@ class Sampler {
  public:
   Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
           const Classification& classification, const SamplingOptions& options);
+  /// With the radius field at R_min = 1 given: vertex_radii(classification, 1.0, options.c).
+  /// The caller may then free classification.eigenvalues first (the pipeline does: they are
+  /// 24 B per M_sub vertex, and nothing else reads them).
+  Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+          const Classification& classification, std::vector<double> unit_radii,
+          const SamplingOptions& options);
   [[nodiscard]] SamplingResult sample(const SamplingOptions& options);
   /// The radius field at `r_min`: the same doubles as vertex_radii(classification, r_min, c),
   /// from the field at R_min = 1 computed once.
