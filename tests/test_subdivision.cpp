@@ -5,7 +5,9 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <map>
+#include <numbers>
 #include <utility>
 #include <vector>
 
@@ -170,10 +172,9 @@ TEST(Subdivision, LongestEdgeIsTheLongestEdgeOfTheResult) {
   }
 }
 
-TEST(VertexAdjacency, MatchesABruteForceScanOfTheTriangles) {
-  const SubdividedMesh sub =
-      subdivide_midpoint(make_shape("bracket"), {.mode = SubdivisionMode::Uniform, .levels = 2});
-  const TriangleMesh& m = sub.mesh;
+namespace {
+
+void expect_adjacency_matches_brute_force(const TriangleMesh& m) {
   const VertexAdjacency adjacency(m);
   std::vector<std::vector<Index>> neighbors(m.positions.size()), triangles(m.positions.size());
   for (std::size_t t = 0; t < m.triangles.size(); ++t)
@@ -198,6 +199,79 @@ TEST(VertexAdjacency, MatchesABruteForceScanOfTheTriangles) {
       ASSERT_TRUE(rotation) << "vertex " << v << ", triangle " << tri;
     }
   }
+}
+
+}  // namespace
+
+TEST(VertexAdjacency, MatchesABruteForceScanOfTheTriangles) {
+  expect_adjacency_matches_brute_force(
+      subdivide_midpoint(make_shape("bracket"), {.mode = SubdivisionMode::Uniform, .levels = 2})
+          .mesh);
+}
+
+// Vertices with more neighbours than triangles plus one (bowties: two triangles meeting at a
+// vertex), many of them, before and after a manifold grid.
+TEST(VertexAdjacency, MatchesABruteForceScanOnBowtiesBesideAGrid) {
+  auto add_bowties = [](TriangleMesh& m, int count) {
+    for (int i = 0; i < count; ++i) {
+      const auto c = static_cast<Index>(m.positions.size());
+      const double x = 3.0 * i;
+      m.positions.emplace_back(x, 0.0, 5.0);
+      for (const double dx : {-1.0, 1.0}) {
+        m.positions.emplace_back(x + dx, -1.0, 5.0);
+        m.positions.emplace_back(x + dx, 1.0, 5.0);
+      }
+      m.triangles.push_back({c, c + 1, c + 2});
+      m.triangles.push_back({c, c + 4, c + 3});
+    }
+  };
+  auto add_grid = [](TriangleMesh& m, int side) {
+    const auto base = static_cast<Index>(m.positions.size());
+    auto at = [&](int x, int y) { return base + static_cast<Index>(side * y + x); };
+    for (int y = 0; y < side; ++y)
+      for (int x = 0; x < side; ++x) m.positions.emplace_back(x, y, 0.0);
+    for (int y = 0; y + 1 < side; ++y)
+      for (int x = 0; x + 1 < side; ++x) {
+        m.triangles.push_back({at(x, y), at(x + 1, y), at(x + 1, y + 1)});
+        m.triangles.push_back({at(x, y), at(x + 1, y + 1), at(x, y + 1)});
+      }
+  };
+  TriangleMesh first, second;
+  add_bowties(first, 4000);
+  add_grid(first, 100);
+  add_grid(second, 100);
+  add_bowties(second, 4000);
+  expect_adjacency_matches_brute_force(first);
+  expect_adjacency_matches_brute_force(second);
+}
+
+// Boundary fans, a flipped triangle, an edge shared by three triangles, a vertex whose fans touch
+// only at it, an unreferenced vertex and a vertex of 24 triangles.
+TEST(VertexAdjacency, MatchesABruteForceScanOnOpenAndNonManifoldMeshes) {
+  TriangleMesh m;
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) m.positions.emplace_back(x, y, 0.0);
+  auto at = [](int x, int y) { return static_cast<Index>(4 * y + x); };
+  for (int y = 0; y < 3; ++y)
+    for (int x = 0; x < 3; ++x) {
+      m.triangles.push_back({at(x, y), at(x + 1, y), at(x + 1, y + 1)});
+      m.triangles.push_back({at(x, y), at(x + 1, y + 1), at(x, y + 1)});
+    }
+  std::swap(m.triangles[7][1], m.triangles[7][2]);  // flipped
+  m.positions.emplace_back(1.5, 0.5, 1.0);            // 16: a fin on edge (5, 6)
+  m.triangles.push_back({at(1, 1), at(2, 1), 16});
+  m.positions.emplace_back(4.0, 4.0, 0.0);  // 17, 18: a fan touching the grid only at (3, 3)
+  m.positions.emplace_back(4.0, 3.0, 0.0);
+  m.triangles.push_back({at(3, 3), 17, 18});
+  m.positions.emplace_back(9.0, 9.0, 9.0);  // 19: unreferenced
+  const auto hub = static_cast<Index>(m.positions.size());  // 20: 24 triangles, a closed fan
+  m.positions.emplace_back(0.0, 0.0, -5.0);
+  for (int i = 0; i < 24; ++i) {
+    const double a = 2.0 * std::numbers::pi * i / 24.0;
+    m.positions.emplace_back(std::cos(a), std::sin(a), -5.0);
+  }
+  for (Index i = 0; i < 24; ++i) m.triangles.push_back({hub, hub + 1 + i, hub + 1 + (i + 1) % 24});
+  expect_adjacency_matches_brute_force(m);
 }
 
 TEST(Subdivision, UniformLevelsMultiplyFaces) {

@@ -6,6 +6,7 @@
 #include <oneapi/tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 
 namespace bluenoise {
@@ -54,13 +55,35 @@ VertexAdjacency::VertexAdjacency(const TriangleMesh& mesh) {
     std::sort(ring.begin(), ring.end());
     ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
   };
+  // The count pass needs only the ring's size: the distinct corners among the j's and k's of
+  // (v, j, k), counted by comparing them pairwise (a handful each) instead of sorting.
+  constexpr std::uint32_t kPairwise = 16;
+  auto ring_size = [&](std::size_t v, std::vector<Index>& ring) {
+    const std::uint32_t first = triangle_offsets_[v], degree = triangle_offsets_[v + 1] - first;
+    if (degree > kPairwise) {
+      ring_of(v, ring);
+      return static_cast<std::uint32_t>(ring.size());
+    }
+    std::array<Index, kPairwise> j{}, k{};
+    for (std::uint32_t i = 0; i < degree; ++i) {
+      const auto [a, b] = opposite_edge(mesh, static_cast<Index>(v), triangles_[first + i]);
+      j[i] = a;
+      k[i] = b;
+    }
+    std::uint32_t size = 0;
+    for (std::uint32_t i = 0; i < degree; ++i) {
+      bool j_seen = false, k_seen = false;
+      for (std::uint32_t m = 0; m < i; ++m) j_seen |= j[m] == j[i];
+      for (std::uint32_t m = 0; m < degree; ++m) k_seen |= j[m] == k[i];
+      for (std::uint32_t m = 0; m < i; ++m) k_seen |= k[m] == k[i];
+      size += static_cast<std::uint32_t>(!j_seen) + static_cast<std::uint32_t>(!k_seen);
+    }
+    return size;
+  };
   tbb::enumerable_thread_specific<std::vector<Index>> rings;
   tbb::parallel_for(all, [&](const auto& r) {
     std::vector<Index>& ring = rings.local();
-    for (std::size_t v = r.begin(); v != r.end(); ++v) {
-      ring_of(v, ring);
-      vertex_offsets_[v + 1] = static_cast<std::uint32_t>(ring.size());
-    }
+    for (std::size_t v = r.begin(); v != r.end(); ++v) vertex_offsets_[v + 1] = ring_size(v, ring);
   });
   for (std::size_t v = 0; v < n; ++v) vertex_offsets_[v + 1] += vertex_offsets_[v];
   neighbors_.resize(vertex_offsets_[n]);
