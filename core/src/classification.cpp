@@ -95,19 +95,22 @@ void denoise_normals(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
           visit(rank[g]);
         }
   };
+  // One pass: face i's list starts where the sum of its corners' valences (each neighbour
+  // counted at least once, so never fewer) would put it, and `size` says how long it is.
   std::vector<std::size_t> start(nf + 1, 0);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 4096), [&](const auto& r) {
-    Seen& seen = seen_local.local();
-    for (std::size_t i = r.begin(); i != r.end(); ++i)
-      for_each_neighbour(order[i], seen, [&](Index) { ++start[i + 1]; });
-  });
-  for (std::size_t i = 0; i < nf; ++i) start[i + 1] += start[i];
+  for (std::size_t i = 0; i < nf; ++i) {
+    std::size_t bound = 0;
+    for (Index corner : mesh.triangles[order[i]]) bound += adjacency.triangles(corner).size();
+    start[i + 1] = start[i] + bound;
+  }
   std::vector<Index> ring(start[nf]);
+  std::vector<std::uint32_t> size(nf, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 4096), [&](const auto& r) {
     Seen& seen = seen_local.local();
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
       std::size_t k = start[i];
       for_each_neighbour(order[i], seen, [&](Index g) { ring[k++] = g; });
+      size[i] = static_cast<std::uint32_t>(k - start[i]);
     }
   });
   seen_local.clear();
@@ -123,7 +126,7 @@ void denoise_normals(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
       for (std::size_t i = r.begin(); i != r.end(); ++i) {
         const Vec3& n = normals[i];
         Vec3 sum = Vec3::Zero();
-        for (std::size_t k = start[i]; k != start[i + 1]; ++k) {
+        for (std::size_t k = start[i]; k != start[i] + size[i]; ++k) {
           const Vec3& m = normals[ring[k]];
           sum += areas[ring[k]] * std::exp(-(1.0 - n.dot(m)) / scale) * m;
         }
