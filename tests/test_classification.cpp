@@ -165,7 +165,7 @@ TEST(Classification, EigenvaluesAreNormalisedAndOrdered) {
   const Subdivided s = subdivide("bracket");
   const Classification c = classify(s.sub);
   for (const auto& ev : c.eigenvalues) {
-    EXPECT_NEAR(ev[0] + ev[1] + ev[2], 1.0, 1e-9);
+    EXPECT_NEAR(ev[0] + ev[1] + ev[2], 1.0, 1e-6);  // stored in single precision
     EXPECT_GE(ev[0], ev[1]);
     EXPECT_GE(ev[1], ev[2]);
     EXPECT_GE(ev[2], 0.0);

@@ -811,7 +811,8 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
     options.cancel.check();
     for (std::size_t v = range.begin(); v != range.end(); ++v) {
       const auto ev = normalised_eigenvalues(field_at(tensors.large, sources, v).matrix());
-      result.eigenvalues[v] = ev;
+      result.eigenvalues[v] = {static_cast<float>(ev[0]), static_cast<float>(ev[1]),
+                               static_cast<float>(ev[2])};
       if (!scale_aware) {  // the paper's thresholds on the one tensor
         if (!is_bend[v] || ev[1] < ring_sharp) continue;
         const auto ring_ev = ring_eigenvalues(adjacency, faces, static_cast<Index>(v));
@@ -940,7 +941,7 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
 Classification uniform_classification(std::size_t vertex_count) {
   Classification result;
   result.classes.assign(vertex_count, VertexClass::Smooth);
-  result.eigenvalues.assign(vertex_count, {1.0, 0.0, 0.0});
+  result.eigenvalues.assign(vertex_count, {1.0f, 0.0f, 0.0f});
   result.counts = {0, 0, vertex_count};
   return result;
 }

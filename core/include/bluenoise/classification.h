@@ -96,8 +96,10 @@ struct ClassificationOptions {
 struct Classification {
   std::vector<VertexClass> classes;
   /// Normalised eigenvalues (lambda1 >= lambda2 >= lambda3, sum 1) of each vertex's
-  /// (large-scale) tensor; they set the adaptive radius (sampling.h).
-  std::vector<std::array<double, 3>> eigenvalues;
+  /// (large-scale) tensor; they set the adaptive radius (sampling.h). Single precision, like
+  /// the tensors they come from (SymmetricTensor): 12 B per M_sub vertex instead of 24, at the
+  /// classification's memory peak.
+  std::vector<std::array<float, 3>> eigenvalues;
   double sigma = 0.0;                   ///< the sigma actually used
   double sigma_small = 0.0;             ///< ScaleAware: the small scale used (Paper: 0)
   std::array<std::size_t, 3> counts{};  ///< vertices per class (corner, sharp, smooth)
