@@ -144,9 +144,9 @@ struct PipelineResult {
 /// a coarser mesh first (auto subdivision finer than kVoteEdgeFraction * sigma), that vote mesh,
 /// which M_sub then refines. The vote mesh is renumbered along a Z curve (so, unlike a plain
 /// SubdividedMesh, its first vertices are not the input's; M_sub's first vertices are the vote
-/// mesh's); sample_mesh renumbers M_sub the same way once its tensors are interpolated, and frees
-/// the vote mesh and M_sub's parents once the classification has used them
-/// (docs/performance.md).
+/// mesh's). sample_mesh builds the same two meshes, but integrates the vote mesh's tensors
+/// before it builds M_sub, renumbers M_sub the same way once its tensor field is set up, and
+/// frees the vote mesh and M_sub's parents as soon as they are read (docs/performance.md).
 struct SamplingMeshes {
   SubdividedMesh sub;
   std::optional<VoteMesh> vote;
