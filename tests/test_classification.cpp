@@ -222,6 +222,38 @@ AtCount classify_at(const TriangleMesh& input, std::size_t n) {
   return a;
 }
 
+// M_sub's tensors read through a TensorField (one midpoint level: each new vertex's two sources;
+// more levels: interpolated into the field) classify exactly as tensors interpolated here, level
+// by level, and stored per M_sub vertex.
+TEST(TensorField, ClassifiesLikeTensorsInterpolatedPerVertex) {
+  const TriangleMesh vote = make_shape("bracket");
+  const double sigma = 0.03 * bounding_box(vote.positions).diagonal();
+  const ClassificationOptions options;
+  for (int levels : {1, 2}) {
+    const SubdividedMesh sub =
+        subdivide_midpoint(vote, {.mode = SubdivisionMode::Uniform, .levels = levels});
+    const VertexAdjacency vote_adjacency(vote), adjacency(sub.mesh);
+    const std::size_t n = vote.positions.size();
+    const VoteTensors tensors = vote_tensors(vote, vote_adjacency, n, sigma, options);
+    VoteTensors stored = tensors;
+    for (const auto& [a, b] : sub.parents) {
+      stored.large.push_back(SymmetricTensor::mean(stored.large[a], stored.large[b]));
+      stored.small.push_back(SymmetricTensor::mean(stored.small[a], stored.small[b]));
+      stored.spread.push_back(0.5f * (stored.spread[a] + stored.spread[b]));
+      stored.corner_spread.push_back(0.5f * (stored.corner_spread[a] + stored.corner_spread[b]));
+    }
+    TensorField field = extend_to_midpoints(tensors, n, sub.parents);
+    EXPECT_EQ(field.sources.size(), levels == 1 ? sub.mesh.positions.size() : 0u);
+    const Classification viewed =
+        classify_vertices(sub.mesh, adjacency, std::move(field), sigma, options);
+    const Classification copied =
+        classify_vertices(sub.mesh, adjacency, {std::move(stored), {}}, sigma, options);
+    EXPECT_GT(viewed.counts[0] + viewed.counts[1], 0u) << levels;
+    EXPECT_EQ(viewed.classes, copied.classes) << levels;
+    EXPECT_EQ(viewed.eigenvalues, copied.eigenvalues) << levels;
+  }
+}
+
 TEST(ScaleAware, FilletsBelowTheSpacingAreCreasesAboveAreSmooth) {
   for (std::size_t n : {1000u}) {
     const double r_min = minimum_radius(6.0, n, kDefaultAlpha);  // area of the unit cube
