@@ -258,12 +258,12 @@ TEST(VertexAdjacency, MatchesABruteForceScanOnOpenAndNonManifoldMeshes) {
       m.triangles.push_back({at(x, y), at(x + 1, y + 1), at(x, y + 1)});
     }
   std::swap(m.triangles[7][1], m.triangles[7][2]);  // flipped
-  m.positions.emplace_back(1.5, 0.5, 1.0);            // 16: a fin on edge (5, 6)
+  m.positions.emplace_back(1.5, 0.5, 1.0);          // 16: a fin on edge (5, 6)
   m.triangles.push_back({at(1, 1), at(2, 1), 16});
   m.positions.emplace_back(4.0, 4.0, 0.0);  // 17, 18: a fan touching the grid only at (3, 3)
   m.positions.emplace_back(4.0, 3.0, 0.0);
   m.triangles.push_back({at(3, 3), 17, 18});
-  m.positions.emplace_back(9.0, 9.0, 9.0);  // 19: unreferenced
+  m.positions.emplace_back(9.0, 9.0, 9.0);                  // 19: unreferenced
   const auto hub = static_cast<Index>(m.positions.size());  // 20: 24 triangles, a closed fan
   m.positions.emplace_back(0.0, 0.0, -5.0);
   for (int i = 0; i < 24; ++i) {

@@ -713,9 +713,11 @@ class SparseValues {
     for (std::size_t v = 0; v < where.size(); ++v)
       if (where[v]) vertices_.push_back(static_cast<Index>(v));
     values_.resize(vertices_.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertices_.size(), 256), [&](const auto& r) {
-      for (std::size_t i = r.begin(); i != r.end(); ++i) values_[i] = value(vertices_[i]);
-    });
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertices_.size(), 256),
+                      [&](const auto& r) {
+                        for (std::size_t i = r.begin(); i != r.end(); ++i)
+                          values_[i] = value(vertices_[i]);
+                      });
   }
   /// v must be one of the vertices.
   [[nodiscard]] double operator[](Index v) const {
@@ -731,8 +733,8 @@ class SparseValues {
 
 void keep_strongest_corners(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                             const FaceData& faces, double sigma,
-                            const std::vector<std::uint8_t>& candidate, const SparseValues& strength,
-                            Classification& result) {
+                            const std::vector<std::uint8_t>& candidate,
+                            const SparseValues& strength, Classification& result) {
   const std::vector<Index>& candidates = strength.vertices();
   Neighbourhood neighbourhood(mesh, adjacency, faces, sigma);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, candidates.size(), 16), [&](const auto& r) {
@@ -790,7 +792,8 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
   const std::span<const std::array<Index, 2>> sources = field.sources;
   const std::size_t stored = sources.empty() ? n : tensors.large.size();
   if ((!sources.empty() && sources.size() != n) || tensors.large.size() != stored ||
-      tensors.small.size() != stored || (!tensors.spread.empty() && tensors.spread.size() != stored) ||
+      tensors.small.size() != stored ||
+      (!tensors.spread.empty() && tensors.spread.size() != stored) ||
       tensors.corner_spread.size() != tensors.spread.size())
     throw Error(ErrorCode::Internal, "classify_vertices: one tensor per vertex expected");
   const bool scale_aware = options.classifier == Classifier::ScaleAware;
@@ -826,8 +829,8 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
       const auto small = normalised_eigenvalues(field_at(tensors.small, sources, v).matrix());
       const double crease_small = small[1] - small[2];
       const double crease_large = ev[1] - ev[2];
-      const bool separated =
-          tensors.spread.empty() || field_at(tensors.spread, sources, v) <= options.max_cluster_spread;
+      const bool separated = tensors.spread.empty() ||
+                             field_at(tensors.spread, sources, v) <= options.max_cluster_spread;
       const bool salient = crease_small >= options.sharp_threshold &&
                            crease_small >= options.concentration * crease_large;
       // A corner persists across the scales: concentrated (not curvature, which grows with
@@ -862,20 +865,21 @@ Classification classify_vertices(const TriangleMesh& mesh, const VertexAdjacency
     // maximum inside a flat facet of a fillet (not a bend of M_sub) does not suppress the bend
     // vertices beside it.
     const std::vector<Index>& candidates = crease_saliency.vertices();
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, candidates.size(), 256), [&](const auto& r) {
-      for (std::size_t i = r.begin(); i != r.end(); ++i) {
-        const Index v = candidates[i];
-        const Vec3 along = crease_direction(field_at(tensors.small, sources, v).matrix());
-        const Vec3& p = mesh.positions[v];
-        const bool keep = std::none_of(
-            adjacency.neighbors(v).begin(), adjacency.neighbors(v).end(), [&](Index u) {
-              const Vec3 d = mesh.positions[u] - p;
-              return sharp_candidate[u] && std::abs(d.dot(along)) < 0.5 * d.norm() &&
-                     crease_saliency[u] > crease_saliency[v];
-            });
-        if (keep) result.classes[v] = VertexClass::Sharp;
-      }
-    });
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, candidates.size(), 256), [&](const auto& r) {
+          for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            const Index v = candidates[i];
+            const Vec3 along = crease_direction(field_at(tensors.small, sources, v).matrix());
+            const Vec3& p = mesh.positions[v];
+            const bool keep = std::none_of(
+                adjacency.neighbors(v).begin(), adjacency.neighbors(v).end(), [&](Index u) {
+                  const Vec3 d = mesh.positions[u] - p;
+                  return sharp_candidate[u] && std::abs(d.dot(along)) < 0.5 * d.norm() &&
+                         crease_saliency[u] > crease_saliency[v];
+                });
+            if (keep) result.classes[v] = VertexClass::Sharp;
+          }
+        });
   }
   const double separation = scale_aware ? options.corner_separation * sigma : sigma;
   const SparseValues corner_strength(corner_candidate, [&](Index v) {

@@ -170,9 +170,9 @@ MeshPlan plan_meshes(const PipelineOptions& options, double area, double bbox_di
   }
   const bool classify = options.features == FeatureMode::Classify;
   plan.sigma = classify ? resolve_sigma(options.classification, bbox_diagonal) : 0;
-  plan.vote_first = classify && options.subdivision == SubdivisionMode::Auto &&
-                    plan.sub_options.max_edge_length <
-                        vote_edge_length(options.classification, plan.sigma);
+  plan.vote_first =
+      classify && options.subdivision == SubdivisionMode::Auto &&
+      plan.sub_options.max_edge_length < vote_edge_length(options.classification, plan.sigma);
   return plan;
 }
 
@@ -180,8 +180,8 @@ MeshPlan plan_meshes(const PipelineOptions& options, double area, double bbox_di
 std::optional<VoteMesh> vote_mesh_of(const TriangleMesh& mesh, const MeshPlan& plan,
                                      const PipelineOptions& options) {
   if (!plan.vote_first) return std::nullopt;
-  return build_vote_mesh(mesh, plan.sigma, options.classification,
-                         options.max_subdivided_vertices, true);
+  return build_vote_mesh(mesh, plan.sigma, options.classification, options.max_subdivided_vertices,
+                         true);
 }
 
 /// M_sub: `mesh` refined, or the vote mesh refined when there is one.

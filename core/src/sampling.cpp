@@ -114,8 +114,7 @@ Pass throw_darts(ConflictRegion& region, const std::vector<Index>& order,
 /// nearest other corner (either direction), as (corner, distance) in vertex order. Sparse: a
 /// vector over M_sub would be 8 B per vertex at the sampling stage's memory peak.
 using CornerGaps = std::vector<std::pair<Index, double>>;
-CornerGaps corner_gaps(ConflictRegion& region, const Classification& classification,
-                       double reach) {
+CornerGaps corner_gaps(ConflictRegion& region, const Classification& classification, double reach) {
   std::vector<Index> corners;
   for (std::size_t v = 0; v < classification.classes.size(); ++v)
     if (classification.classes[v] == VertexClass::Corner) corners.push_back(static_cast<Index>(v));
@@ -240,9 +239,8 @@ Sampler::Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
       fixed_(options),
       area_(surface_area(mesh)),
       unit_radii_(std::move(unit_radii)),
-      max_unit_radius_(unit_radii_.empty()
-                           ? 0.0
-                           : *std::max_element(unit_radii_.begin(), unit_radii_.end())),
+      max_unit_radius_(
+          unit_radii_.empty() ? 0.0 : *std::max_element(unit_radii_.begin(), unit_radii_.end())),
       order_(candidate_order(classification, options.seed)),
       search_(mesh, adjacency, options.geodesic),
       taken_(mesh.positions.size(), 0) {
@@ -287,8 +285,8 @@ SamplingResult Sampler::sample(const SamplingOptions& options) {
   // r_min * max(unit radius) is the largest radius: multiplying by r_min > 0 keeps the order.
   CornerGaps gaps = corner_gaps(region, classification, 2.0 * (r_min * max_unit_radius_));
   if (exact && classification.counts[0] >= target) gaps.clear();
-  Pass pass =
-      throw_darts(region, order, scaled_radii(unit_radii_, r_min, gaps, scale), taken, options.cancel);
+  Pass pass = throw_darts(region, order, scaled_radii(unit_radii_, r_min, gaps, scale), taken,
+                          options.cancel);
   result.trials = pass.trials;
   result.passes = 1;
   if (exact) {
@@ -320,10 +318,9 @@ SamplingResult Sampler::sample(const SamplingOptions& options) {
     s.positions.push_back(mesh.positions[v]);
     s.normals.push_back(vertex_normal(mesh, adjacency_, v));
     s.classes.push_back(classification.classes[v]);
-    s.radii.push_back(capped_radius(result.radius_scale, r_min, unit_radii_[v],
-                                    gap != gaps.end() && gap->first == v
-                                        ? gap->second
-                                        : GeodesicSearch::kInfinity));
+    s.radii.push_back(capped_radius(
+        result.radius_scale, r_min, unit_radii_[v],
+        gap != gaps.end() && gap->first == v ? gap->second : GeodesicSearch::kInfinity));
     ++result.counts[static_cast<std::size_t>(classification.classes[v])];
   }
   return result;
