@@ -102,6 +102,31 @@ void expect_classes_match_geometry(const std::string& shape) {
   EXPECT_EQ(c.counts[0], truth.corner_count()) << shape;
 }
 
+// An input far finer than the voting scale (here sigma = 10 edges): the large disk is integrated
+// at one representative per cell of sigma / 4 (a handful of vertices each), the rest take its
+// values. The classes must still be the geometry's, vertex by vertex.
+TEST(Classification, DenseInputMatchesItsGeometry) {
+  for (const std::string shape : {"cube"}) {
+    const TriangleMesh input = make_shape(shape);
+    const double diagonal = bounding_box(input.positions).diagonal();
+    const TriangleMesh sub = subdivide_midpoint(input, {.mode = SubdivisionMode::Auto,
+                                                        .max_edge_length = 0.008 * diagonal})
+                                 .mesh;
+    ClassificationOptions options;
+    options.sigma = 0.08 * diagonal;
+    const Classification c = classify_vertices(sub, VertexAdjacency(sub), options);
+    const FeatureTruth truth(input);
+    std::size_t mismatches = 0;
+    for (std::size_t v = 0; v < sub.positions.size(); ++v)
+      if (c.classes[v] != truth.expected(sub.positions[v]) && ++mismatches <= 5)
+        ADD_FAILURE() << shape << ": vertex at " << sub.positions[v].transpose() << " is class "
+                      << int(c.classes[v]) << ", expected "
+                      << int(truth.expected(sub.positions[v]));
+    EXPECT_EQ(mismatches, 0u) << shape << " (" << sub.positions.size() << " vertices)";
+    EXPECT_EQ(c.counts[0], truth.corner_count()) << shape;
+  }
+}
+
 TEST(Classification, RaisedCancelFlagStopsTheParallelLoops) {
   const Subdivided s = subdivide("cube");
   const VertexAdjacency adjacency(s.sub);

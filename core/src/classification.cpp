@@ -12,6 +12,7 @@
 #include <numbers>
 #include <numeric>
 #include <span>
+#include <unordered_map>
 #include <unordered_set>
 
 #include "bluenoise/errors.h"
@@ -470,6 +471,73 @@ double corner_spread(const std::vector<std::pair<Vec3, double>>& normals) {
       {radial, group_spread<3>(xy, normals, w_all), group_spread<4>(xy, normals, w_all)});
 }
 
+namespace {
+
+/// Where the vote mesh is much finer than the voting scale (a dense input), integrating the
+/// large disk at every vertex costs O((sigma / edge)^2) per vertex, so the classification grew
+/// with the square of the input's density. Among the vertices to be integrated in full, those in
+/// one cell (side sigma / 4, bounding-box aligned) of at least kMinToSubsample of them share one
+/// representative, the one nearest the cell's centre; the others sum only the small disk and
+/// take the representative's large tensor and cluster values. rep[v] is v's representative (v
+/// itself where it is integrated), cell[v] its cell's key (for the straddle test of the caller).
+constexpr std::size_t kMinToSubsample = 4;
+
+struct Representatives {
+  std::vector<Index> rep;
+  std::unordered_map<std::uint64_t, Index> of_cell;  ///< subsampled cells only
+  std::vector<std::uint64_t> cell;                   ///< per vertex; set where subsampled
+  double cell_size = 0.0;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  [[nodiscard]] detail::GridCell cell_of(const Vec3& p) const {
+    auto c = [&](double x) {
+      return std::clamp(static_cast<std::int64_t>(std::floor(x / cell_size)),
+                        -detail::kCellBias + 1, detail::kCellBias - 2);
+    };
+    const Vec3 q = p - origin;
+    return {c(q.x()), c(q.y()), c(q.z())};
+  }
+};
+
+Representatives choose_representatives(const std::vector<Vec3>& positions,
+                                       const std::vector<std::uint8_t>& full, double cell_size) {
+  Representatives r;
+  r.rep.resize(full.size());
+  std::iota(r.rep.begin(), r.rep.end(), Index{0});
+  r.cell.assign(full.size(), 0);
+  r.cell_size = cell_size;
+  r.origin = bounding_box(positions).min;
+  std::vector<std::pair<std::uint64_t, Index>> keyed;
+  for (std::size_t v = 0; v < full.size(); ++v)
+    if (full[v])
+      keyed.emplace_back(detail::pack_cell(r.cell_of(positions[v])), static_cast<Index>(v));
+  std::sort(keyed.begin(), keyed.end());
+  for (std::size_t first = 0; first < keyed.size();) {
+    std::size_t last = first;
+    while (last < keyed.size() && keyed[last].first == keyed[first].first) ++last;
+    if (last - first >= kMinToSubsample) {
+      const detail::GridCell c = detail::unpack_cell(keyed[first].first);
+      const Vec3 centre = r.origin + cell_size * Vec3(static_cast<double>(c[0]) + 0.5,
+                                                      static_cast<double>(c[1]) + 0.5,
+                                                      static_cast<double>(c[2]) + 0.5);
+      Index best = keyed[first].second;
+      for (std::size_t i = first; i < last; ++i) {
+        const Index v = keyed[i].second;
+        if ((positions[v] - centre).squaredNorm() < (positions[best] - centre).squaredNorm())
+          best = v;
+      }
+      r.of_cell.emplace(keyed[first].first, best);
+      for (std::size_t i = first; i < last; ++i) {
+        r.rep[keyed[i].second] = best;
+        r.cell[keyed[i].second] = keyed[first].first;
+      }
+    }
+    first = last;
+  }
+  return r;
+}
+
+}  // namespace
+
 double vote_edge_length(const ClassificationOptions& options, double sigma) {
   return options.classifier == Classifier::Paper ? sigma : 0.5 * sigma;
 }
@@ -488,17 +556,24 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
   // Only vertices within sigma of a bend need the sum.
   const NearBend near_bend(vote_mesh.positions, bend_vertices(adjacency, faces), sigma);
   Neighbourhood neighbourhood(vote_mesh, adjacency, faces, sigma);
-  // Vertices whose large scale is interpolated gather only the small disk: the faces within
-  // sigma_s, reached through vertices within sigma_s plus the longest edge (a face's vertices
-  // lie within an edge of its centroid).
+  // Vertices whose large scale is interpolated (or taken from a representative, below) gather
+  // only the small disk: the faces within sigma_s, reached through vertices within sigma_s plus
+  // the longest edge (a face's vertices lie within an edge of its centroid). The longest edge is
+  // at most vote_edge_length() on a mesh refined to it, and far shorter on a dense input, where
+  // the search then stays near the small disk.
   std::vector<std::uint8_t> small_only(interpolated.empty() ? 0 : count, 0);
   for (const auto& step : interpolated) {
     if (step[0] >= count || step[1] >= count || step[2] >= count || !two_scales)
       throw Error(ErrorCode::Internal, "vote_tensors: interpolation outside the vertices voted");
     small_only[step[0]] = 1;
   }
-  Neighbourhood small_disk(vote_mesh, adjacency, faces, sigma_s + vote_edge_length(options, sigma),
-                           sigma_s);
+  double longest = 0.0;
+  for (const Triangle& tri : vote_mesh.triangles)
+    for (int i = 0; i < 3; ++i)
+      longest = std::max(
+          longest, (vote_mesh.positions[tri[(i + 1) % 3]] - vote_mesh.positions[tri[i]]).norm());
+  Neighbourhood small_disk(vote_mesh, adjacency, faces,
+                           sigma_s + std::min(vote_edge_length(options, sigma), longest), sigma_s);
   VoteTensors t;
   t.large.resize(count);
   if (two_scales) {
@@ -553,6 +628,13 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
                     faces.normals[f]);
     t.small[v] = SymmetricTensor::of(small_sum.normalised());
   };
+  // Dense parts of the vote mesh: one representative per cell integrates the large disk.
+  std::vector<std::uint8_t> full(two_scales ? count : 0, 0);
+  for (std::size_t v = 0; v < full.size(); ++v)
+    full[v] = (small_only.empty() || !small_only[v]) && near_bend(vote_mesh.positions[v]);
+  const Representatives reps = choose_representatives(vote_mesh.positions, full, 0.25 * sigma);
+  std::vector<std::uint8_t>().swap(full);
+  auto transferred = [&](Index v) { return !reps.rep.empty() && reps.rep[v] != v; };
   tbb::enumerable_thread_specific<ClusterScratch> cluster_scratch;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 256), [&](const auto& range) {
     cancel.check();  // thrown out of parallel_for to the caller
@@ -565,47 +647,76 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
           large = faces.normals[around[0]] * faces.normals[around[0]].transpose();
         t.large[v] = SymmetricTensor::of(large);
         if (two_scales) t.small[v] = t.large[v];
-      } else if (!small_only.empty() && small_only[v]) {
+      } else if ((!small_only.empty() && small_only[v]) || transferred(v)) {
         integrate_small(v);
       } else {
         integrate(v, cluster_scratch.local());
       }
     }
   });
-  if (interpolated.empty()) {
+  if (interpolated.empty() && reps.of_cell.empty()) {
     if (!two_scales) t.small = t.large;
     return t;
+  }
+  // Vertices integrated in full after all: where the values they were given cannot decide a test.
+  std::vector<Index> undecided;
+  auto straddles = [](float a, float b, double threshold) {
+    return std::min(a, b) <= threshold && std::max(a, b) > threshold;
+  };
+  auto straddle = [&](Index a, Index b) {
+    return straddles(t.spread[a], t.spread[b], options.max_cluster_spread) ||
+           straddles(t.corner_spread[a], t.corner_spread[b], options.max_corner_spread);
+  };
+  // The subsampled cells' vertices take their representative's large scale. A cell whose
+  // representative and a neighbouring cell's straddle a threshold, and a vertex whose own small
+  // tensor shows a corner (the large scale then decides persistence at the corner itself), are
+  // integrated in full.
+  std::unordered_set<std::uint64_t> straddling;
+  for (const auto& [key, r] : reps.of_cell) {
+    const detail::GridCell c = detail::unpack_cell(key);
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+          const auto other =
+              reps.of_cell.find(detail::pack_cell({c[0] + dx, c[1] + dy, c[2] + dz}));
+          if (other != reps.of_cell.end() && straddle(r, other->second)) straddling.insert(key);
+        }
+  }
+  std::vector<Index> given;  // the vertices whose cluster values were given, not integrated
+  for (std::size_t vi = 0; vi < count; ++vi) {
+    const auto v = static_cast<Index>(vi);
+    if (!transferred(v)) continue;
+    const Index r = reps.rep[v];
+    t.large[v] = t.large[r];
+    t.spread[v] = t.spread[r];
+    t.corner_spread[v] = t.corner_spread[r];
+    given.push_back(v);
+    if (straddling.count(reps.cell[v]) != 0 || runs_corner_test(t.small[v].matrix()))
+      undecided.push_back(v);
   }
   // The large scale of the small-only vertices, along the edges they split (in split order, so
   // each parent is final before its children). Where the parents' cluster values fall on both
   // sides of a test's threshold the mean cannot decide it (beside a corner the spread rises
   // steeply, and the mean of the two sides lands above the threshold where the vertex's own
   // value is below it): such vertices are integrated in full.
-  std::vector<Index> undecided;
-  auto straddles = [](float a, float b, double threshold) {
-    return std::min(a, b) <= threshold && std::max(a, b) > threshold;
-  };
   for (const auto& [child, a, b] : interpolated) {
     if (!near_bend(vote_mesh.positions[child])) continue;  // planar: exact already
     t.large[child] = SymmetricTensor::mean(t.large[a], t.large[b]);
     t.spread[child] = 0.5f * (t.spread[a] + t.spread[b]);
     t.corner_spread[child] = 0.5f * (t.corner_spread[a] + t.corner_spread[b]);
-    if (straddles(t.spread[a], t.spread[b], options.max_cluster_spread) ||
-        straddles(t.corner_spread[a], t.corner_spread[b], options.max_corner_spread))
-      undecided.push_back(child);
+    if (straddle(a, b)) undecided.push_back(child);
   }
+  for (const auto& step : interpolated) given.push_back(step[0]);
   // The cluster values count only where the vertex's own tensors would have run the test (as
   // for the integrated vertices): 1 elsewhere. Each vertex writes only its own entries.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, interpolated.size(), 1024),
-                    [&](const auto& range) {
-                      for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                        const Index v = interpolated[i][0];
-                        if (t.spread[v] < 1.0f && !runs_crease_test(t.large[v].matrix()))
-                          t.spread[v] = 1.0f;
-                        if (t.corner_spread[v] < 1.0f && !runs_corner_test(t.small[v].matrix()))
-                          t.corner_spread[v] = 1.0f;
-                      }
-                    });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, given.size(), 1024), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      const Index v = given[i];
+      if (t.spread[v] < 1.0f && !runs_crease_test(t.large[v].matrix())) t.spread[v] = 1.0f;
+      if (t.corner_spread[v] < 1.0f && !runs_corner_test(t.small[v].matrix()))
+        t.corner_spread[v] = 1.0f;
+    }
+  });
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, undecided.size(), 64),
                     [&](const auto& range) {
                       cancel.check();
