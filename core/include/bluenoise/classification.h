@@ -189,7 +189,10 @@ struct VoteTensors {
 /// are denoised first for ScaleAware. Parallel (oneTBB), deterministic for any thread count.
 /// `interpolated` (ScaleAware, from build_vote_mesh; every index below count): those vertices
 /// get the large tensor and the cluster values as the mean of their parents', the cluster
-/// values kept only where their own tensors would have run the test (1 elsewhere).
+/// values kept only where their own tensors would have run the test (1 elsewhere). ScaleAware,
+/// where the mesh is far finer than sigma: in each cell of side sigma / 4 holding 4 or more
+/// vertices to integrate, one representative sums the large disk and the others take its values
+/// (docs/classification.md, "Scales").
 [[nodiscard]] VoteTensors vote_tensors(const TriangleMesh& vote_mesh,
                                        const VertexAdjacency& adjacency, std::size_t count,
                                        double sigma, const ClassificationOptions& options,
