@@ -194,13 +194,9 @@ class NearBend {
 
  private:
   using Cell = detail::GridCell;
-  static constexpr std::int64_t kBias = detail::kCellBias;
   [[nodiscard]] Cell cell(const Vec3& p) const {
-    auto c = [&](double x) {
-      return std::clamp(static_cast<std::int64_t>(std::floor(x * inverse_cell_)), -kBias + 1,
-                        kBias - 2);
-    };
-    return {c(p.x()), c(p.y()), c(p.z())};
+    return detail::clamped_cell(p.x() * inverse_cell_, p.y() * inverse_cell_,
+                                p.z() * inverse_cell_);
   }
   double inverse_cell_;
   std::unordered_set<std::uint64_t> cells_;
@@ -479,22 +475,17 @@ namespace {
 /// one cell (side sigma / 4, bounding-box aligned) of at least kMinToSubsample of them share one
 /// representative, the one nearest the cell's centre; the others sum only the small disk and
 /// take the representative's large tensor and cluster values. rep[v] is v's representative (v
-/// itself where it is integrated), cell[v] its cell's key (for the straddle test of the caller).
+/// itself where it is integrated).
 constexpr std::size_t kMinToSubsample = 4;
 
 struct Representatives {
   std::vector<Index> rep;
   std::unordered_map<std::uint64_t, Index> of_cell;  ///< subsampled cells only
-  std::vector<std::uint64_t> cell;                   ///< per vertex; set where subsampled
   double cell_size = 0.0;
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   [[nodiscard]] detail::GridCell cell_of(const Vec3& p) const {
-    auto c = [&](double x) {
-      return std::clamp(static_cast<std::int64_t>(std::floor(x / cell_size)),
-                        -detail::kCellBias + 1, detail::kCellBias - 2);
-    };
     const Vec3 q = p - origin;
-    return {c(q.x()), c(q.y()), c(q.z())};
+    return detail::clamped_cell(q.x() / cell_size, q.y() / cell_size, q.z() / cell_size);
   }
 };
 
@@ -503,7 +494,6 @@ Representatives choose_representatives(const std::vector<Vec3>& positions,
   Representatives r;
   r.rep.resize(full.size());
   std::iota(r.rep.begin(), r.rep.end(), Index{0});
-  r.cell.assign(full.size(), 0);
   r.cell_size = cell_size;
   r.origin = bounding_box(positions).min;
   std::vector<std::pair<std::uint64_t, Index>> keyed;
@@ -526,10 +516,7 @@ Representatives choose_representatives(const std::vector<Vec3>& positions,
           best = v;
       }
       r.of_cell.emplace(keyed[first].first, best);
-      for (std::size_t i = first; i < last; ++i) {
-        r.rep[keyed[i].second] = best;
-        r.cell[keyed[i].second] = keyed[first].first;
-      }
+      for (std::size_t i = first; i < last; ++i) r.rep[keyed[i].second] = best;
     }
     first = last;
   }
@@ -671,7 +658,7 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
   // representative and a neighbouring cell's straddle a threshold, and a vertex whose own small
   // tensor shows a corner (the large scale then decides persistence at the corner itself), are
   // integrated in full.
-  std::unordered_set<std::uint64_t> straddling;
+  std::unordered_set<Index> straddling;  // representatives, one per subsampled cell
   for (const auto& [key, r] : reps.of_cell) {
     const detail::GridCell c = detail::unpack_cell(key);
     for (std::int64_t dx = -1; dx <= 1; ++dx)
@@ -679,7 +666,7 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
         for (std::int64_t dz = -1; dz <= 1; ++dz) {
           const auto other =
               reps.of_cell.find(detail::pack_cell({c[0] + dx, c[1] + dy, c[2] + dz}));
-          if (other != reps.of_cell.end() && straddle(r, other->second)) straddling.insert(key);
+          if (other != reps.of_cell.end() && straddle(r, other->second)) straddling.insert(r);
         }
   }
   std::vector<Index> given;  // the vertices whose cluster values were given, not integrated
@@ -691,8 +678,7 @@ VoteTensors vote_tensors(const TriangleMesh& vote_mesh, const VertexAdjacency& a
     t.spread[v] = t.spread[r];
     t.corner_spread[v] = t.corner_spread[r];
     given.push_back(v);
-    if (straddling.count(reps.cell[v]) != 0 || runs_corner_test(t.small[v].matrix()))
-      undecided.push_back(v);
+    if (straddling.count(r) != 0 || runs_corner_test(t.small[v].matrix())) undecided.push_back(v);
   }
   // The large scale of the small-only vertices, along the edges they split (in split order, so
   // each parent is final before its children). Where the parents' cluster values fall on both
@@ -812,8 +798,6 @@ void permute(TensorField& field, const std::vector<Index>& order) {
 
 namespace {
 
-/// Non-maximum suppression: a corner is the strongest candidate (by `strength`) within `sigma`;
-/// the others keep the class given before (sharp: they sit on the creases meeting there).
 /// Values known only at the vertices where `where` is set, in vertex order: the saliencies the
 /// candidates are compared by, without a double per M_sub vertex at the classification's memory
 /// peak. value(v) is computed in parallel, once per such vertex.
@@ -842,6 +826,8 @@ class SparseValues {
   std::vector<double> values_;
 };
 
+/// Non-maximum suppression: a corner is the strongest candidate (by `strength`) within `sigma`;
+/// the others keep the class given before (sharp: they sit on the creases meeting there).
 void keep_strongest_corners(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                             const FaceData& faces, double sigma,
                             const std::vector<std::uint8_t>& candidate,

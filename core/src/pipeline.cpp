@@ -73,7 +73,7 @@ struct CountedSampling : SamplingResult {
 /// An explicit alpha, and exact mode, sample once at the given (or calibrated) alpha.
 /// `sampling.alpha` returns the alpha of the pass kept.
 /// classification.eigenvalues is freed once the radius field is computed from them, before the
-/// sampler allocates its search (24 B per M_sub vertex at the sampling stage's memory peak).
+/// sampler allocates its search (12 B per M_sub vertex at the sampling stage's memory peak).
 CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& adjacency,
                                 Classification& classification, double area, bool explicit_alpha,
                                 SamplingOptions& sampling) {

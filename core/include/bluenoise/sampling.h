@@ -100,7 +100,7 @@ class Sampler {
           const Classification& classification, const SamplingOptions& options);
   /// With the radius field at R_min = 1 given: vertex_radii(classification, 1.0, options.c).
   /// The caller may then free classification.eigenvalues first (the pipeline does: they are
-  /// 24 B per M_sub vertex, and nothing else reads them).
+  /// 12 B per M_sub vertex, and nothing else reads them).
   Sampler(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
           const Classification& classification, std::vector<double> unit_radii,
           const SamplingOptions& options);

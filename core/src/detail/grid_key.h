@@ -3,7 +3,9 @@
 // classification.cpp (bend-vertex neighbourhoods) and radius.cpp (feature samples).
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 namespace bluenoise::detail {
@@ -18,6 +20,15 @@ inline constexpr std::int64_t kCellBias = std::int64_t{1} << 20;
 [[nodiscard]] constexpr std::uint64_t pack_cell(const GridCell& c) {
   auto part = [](std::int64_t x) { return static_cast<std::uint64_t>(x + kCellBias); };
   return part(c[0]) | part(c[1]) << 21 | part(c[2]) << 42;
+}
+
+/// The cell holding a point whose coordinates are given in cell units, clamped one cell inside
+/// the packable range so that its 26 neighbours can be packed too.
+[[nodiscard]] inline GridCell clamped_cell(double x, double y, double z) {
+  auto c = [](double u) {
+    return std::clamp(static_cast<std::int64_t>(std::floor(u)), -kCellBias + 1, kCellBias - 2);
+  };
+  return {c(x), c(y), c(z)};
 }
 
 /// The cell whose key pack_cell returned.
