@@ -19,7 +19,12 @@ add_library(bluenoise_core
   src/shapes_prism.cpp
   src/subdivision.cpp
   src/mesh_topology.cpp
-  src/classification.cpp
+  src/classification/classify.cpp
+  src/classification/cluster_spread.cpp
+  src/classification/normal_filter.cpp
+  src/classification/tensor_field.cpp
+  src/classification/tensor_voting.cpp
+  src/classification/vote_geometry.cpp
   src/geodesic.cpp
   src/radius.cpp
   src/sampling.cpp

@@ -61,7 +61,7 @@ stage_done "podman image (the rest of it)"
 
 # The sanitizer builds use -O1 -g1 (line tables, no variable info): half the compile time of
 # RelWithDebInfo's -O2 -g on these 2 cores (measured per file: 38 against 87 s of CPU for
-# classification.cpp under ASan), for tests ~20% slower; reports keep function, file and line.
+# tensor voting under ASan), for tests ~20% slower; reports keep function, file and line.
 sanitizer_flags=(-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG")
 
 echo "== ASan+UBSan build and tests"

@@ -11,11 +11,14 @@
 
 namespace bluenoise {
 
-VertexAdjacency::VertexAdjacency(const TriangleMesh& mesh) {
+namespace {
+
+/// Incident triangles in CSR form, in parallel: atomic counts, an atomic scatter, then each
+/// vertex's list sorted, so the result (increasing triangle numbers) does not depend on the
+/// thread count.
+void incident_triangles(const TriangleMesh& mesh, std::vector<std::uint32_t>& offsets,
+                        std::vector<Index>& triangles) {
   const std::size_t n = mesh.positions.size(), nt = mesh.triangles.size();
-  // Incident triangles in CSR form, in parallel: atomic counts, an atomic scatter, then each
-  // vertex's list sorted, so the result (increasing triangle numbers) does not depend on the
-  // thread count.
   std::vector<std::uint32_t> count(n, 0);
   const tbb::blocked_range<std::size_t> all_triangles(0, nt, 16384);
   tbb::parallel_for(all_triangles, [&](const auto& r) {
@@ -23,50 +26,54 @@ VertexAdjacency::VertexAdjacency(const TriangleMesh& mesh) {
       for (Index v : mesh.triangles[t])
         std::atomic_ref<std::uint32_t>(count[v]).fetch_add(1, std::memory_order_relaxed);
   });
-  triangle_offsets_.resize(n + 1);
-  triangle_offsets_[0] = 0;
-  for (std::size_t v = 0; v < n; ++v) triangle_offsets_[v + 1] = triangle_offsets_[v] + count[v];
-  std::copy(triangle_offsets_.begin(), triangle_offsets_.end() - 1, count.begin());  // fill
-  triangles_.resize(triangle_offsets_[n]);
+  offsets.resize(n + 1);
+  offsets[0] = 0;
+  for (std::size_t v = 0; v < n; ++v) offsets[v + 1] = offsets[v] + count[v];
+  std::copy(offsets.begin(), offsets.end() - 1, count.begin());  // fill
+  triangles.resize(offsets[n]);
   tbb::parallel_for(all_triangles, [&](const auto& r) {
     for (std::size_t t = r.begin(); t != r.end(); ++t)
       for (Index v : mesh.triangles[t])
-        triangles_[std::atomic_ref<std::uint32_t>(count[v]).fetch_add(
+        triangles[std::atomic_ref<std::uint32_t>(count[v]).fetch_add(
             1, std::memory_order_relaxed)] = static_cast<Index>(t);
   });
   std::vector<std::uint32_t>().swap(count);
-  const tbb::blocked_range<std::size_t> all(0, n, 8192);
-  tbb::parallel_for(all, [&](const auto& r) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const auto& r) {
     for (std::size_t v = r.begin(); v != r.end(); ++v)
-      std::sort(triangles_.begin() + triangle_offsets_[v],
-                triangles_.begin() + triangle_offsets_[v + 1]);
+      std::sort(triangles.begin() + offsets[v], triangles.begin() + offsets[v + 1]);
   });
+}
 
-  // Neighbours: the corners of the incident triangles, sorted and unique per vertex. Two
-  // parallel passes over the rings (count, then fill) so the array is allocated once, exactly.
-  vertex_offsets_.assign(n + 1, 0);
-  auto ring_of = [&](std::size_t v, std::vector<Index>& ring) {
+/// The one-ring of v from its incident triangles (CSR `offsets`, `triangles`): the corners of
+/// those triangles other than v, sorted and unique.
+struct Rings {
+  const TriangleMesh& mesh;
+  const std::vector<std::uint32_t>& offsets;
+  const std::vector<Index>& triangles;
+
+  void ring_of(std::size_t v, std::vector<Index>& ring) const {
     ring.clear();
-    for (std::uint32_t i = triangle_offsets_[v]; i < triangle_offsets_[v + 1]; ++i) {
-      const auto [j, k] = opposite_edge(mesh, static_cast<Index>(v), triangles_[i]);
+    for (std::uint32_t i = offsets[v]; i < offsets[v + 1]; ++i) {
+      const auto [j, k] = opposite_edge(mesh, static_cast<Index>(v), triangles[i]);
       ring.push_back(j);
       ring.push_back(k);
     }
     std::sort(ring.begin(), ring.end());
     ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
-  };
-  // The count pass needs only the ring's size: the distinct corners among the j's and k's of
-  // (v, j, k), counted by comparing them pairwise (a handful each) instead of sorting.
-  constexpr std::uint32_t kPairwise = 16;
-  auto ring_size = [&](std::size_t v, std::vector<Index>& ring) {
-    const std::uint32_t first = triangle_offsets_[v], degree = triangle_offsets_[v + 1] - first;
+  }
+
+  /// The ring's size only: the distinct corners among the j's and k's of (v, j, k), counted by
+  /// comparing them pairwise (a handful each) instead of sorting.
+  [[nodiscard]] std::uint32_t ring_size(std::size_t v, std::vector<Index>& ring) const {
+    constexpr std::uint32_t kPairwise = 16;
+    const std::uint32_t first = offsets[v], degree = offsets[v + 1] - first;
     if (degree > kPairwise) {
       ring_of(v, ring);
       return static_cast<std::uint32_t>(ring.size());
     }
     std::array<Index, kPairwise> j{}, k{};
     for (std::uint32_t i = 0; i < degree; ++i) {
-      const auto [a, b] = opposite_edge(mesh, static_cast<Index>(v), triangles_[first + i]);
+      const auto [a, b] = opposite_edge(mesh, static_cast<Index>(v), triangles[first + i]);
       j[i] = a;
       k[i] = b;
     }
@@ -79,18 +86,31 @@ VertexAdjacency::VertexAdjacency(const TriangleMesh& mesh) {
       size += static_cast<std::uint32_t>(!j_seen) + static_cast<std::uint32_t>(!k_seen);
     }
     return size;
-  };
-  tbb::enumerable_thread_specific<std::vector<Index>> rings;
+  }
+};
+
+}  // namespace
+
+VertexAdjacency::VertexAdjacency(const TriangleMesh& mesh) {
+  incident_triangles(mesh, triangle_offsets_, triangles_);
+  // Neighbours: the rings in CSR form. Two parallel passes over the rings (count, then fill) so
+  // the array is allocated once, exactly.
+  const std::size_t n = mesh.positions.size();
+  const Rings rings{mesh, triangle_offsets_, triangles_};
+  vertex_offsets_.assign(n + 1, 0);
+  const tbb::blocked_range<std::size_t> all(0, n, 8192);
+  tbb::enumerable_thread_specific<std::vector<Index>> scratch;
   tbb::parallel_for(all, [&](const auto& r) {
-    std::vector<Index>& ring = rings.local();
-    for (std::size_t v = r.begin(); v != r.end(); ++v) vertex_offsets_[v + 1] = ring_size(v, ring);
+    std::vector<Index>& ring = scratch.local();
+    for (std::size_t v = r.begin(); v != r.end(); ++v)
+      vertex_offsets_[v + 1] = rings.ring_size(v, ring);
   });
   for (std::size_t v = 0; v < n; ++v) vertex_offsets_[v + 1] += vertex_offsets_[v];
   neighbors_.resize(vertex_offsets_[n]);
   tbb::parallel_for(all, [&](const auto& r) {
-    std::vector<Index>& ring = rings.local();
+    std::vector<Index>& ring = scratch.local();
     for (std::size_t v = r.begin(); v != r.end(); ++v) {
-      ring_of(v, ring);
+      rings.ring_of(v, ring);
       std::copy(ring.begin(), ring.end(), neighbors_.begin() + vertex_offsets_[v]);
     }
   });

@@ -210,6 +210,20 @@ void finish_spectrum(SurfaceSpectrum& out, const std::vector<double>& sums,
   out.summary = summarize_spectrum(out.radial);
 }
 
+/// The samples snapped to each M_ref vertex, in CSR form: samples[first[v] .. first[v + 1]).
+struct SamplesPerVertex {
+  std::vector<std::uint32_t> first;
+  std::vector<Index> samples;
+  SamplesPerVertex(std::size_t vertex_count, const std::vector<Index>& snapped)
+      : first(vertex_count + 1, 0), samples(snapped.size()) {
+    for (Index v : snapped) ++first[v + 1];
+    for (std::size_t v = 0; v < vertex_count; ++v) first[v + 1] += first[v];
+    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+    for (std::size_t i = 0; i < snapped.size(); ++i)
+      samples[fill[snapped[i]]++] = static_cast<Index>(i);
+  }
+};
+
 }  // namespace
 
 SurfaceSpectrum surface_spectrum(const TriangleMesh& mesh, const std::vector<Vec3>& points,
@@ -234,16 +248,9 @@ SurfaceSpectrum surface_spectrum(const TriangleMesh& mesh, const std::vector<Vec
   const std::vector<Vec3> normals = vertex_normals(m);
   const std::vector<std::uint8_t> boundary = boundary_vertices(m);
 
-  // Samples per M_ref vertex (CSR).
-  const std::size_t nv = m.positions.size();
-  std::vector<std::uint32_t> first(nv + 1, 0);
-  for (Index v : ref.snapped) ++first[v + 1];
-  for (std::size_t v = 0; v < nv; ++v) first[v + 1] += first[v];
-  std::vector<Index> at(n);
-  {
-    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) at[fill[ref.snapped[i]]++] = static_cast<Index>(i);
-  }
+  const SamplesPerVertex samples_at(m.positions.size(), ref.snapped);
+  const std::vector<std::uint32_t>& first = samples_at.first;
+  const std::vector<Index>& at = samples_at.samples;
 
   // Differentials per source (empty for sources whose window reaches a boundary).
   std::vector<std::vector<Differential>> per_source(n);

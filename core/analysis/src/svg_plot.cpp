@@ -288,6 +288,40 @@ const char* class_color(const std::vector<VertexClass>* classes, std::size_t i) 
   return "#000000";
 }
 
+/// The mesh as drawn: simplified when it has more than `max_triangles` drawn (front-facing, on a
+/// closed mesh) triangles.
+TriangleMesh mesh_to_draw(const TriangleMesh& input, const Vec3& view, bool cull,
+                          std::size_t max_triangles) {
+  std::size_t drawn = input.triangles.size();
+  if (cull) {
+    drawn = 0;
+    for (std::size_t t = 0; t < input.triangles.size(); ++t)
+      if (triangle_normal(input, t).dot(view) > 0.0) ++drawn;
+  }
+  const std::size_t budget = std::max<std::size_t>(max_triangles, 16);
+  return drawn <= budget ? input
+                         : simplify_for_picture(input, input.triangles.size() * budget /
+                                                           std::max<std::size_t>(drawn, 1));
+}
+
+/// One dot and count per class, on the line at height y.
+std::string class_legend(const std::vector<VertexClass>& classes, double y, double margin) {
+  std::array<std::size_t, 3> counts{};
+  for (VertexClass c : classes) ++counts[static_cast<std::size_t>(c)];
+  const char* names[] = {"corner", "sharp", "smooth"};
+  const VertexClass order[] = {VertexClass::Corner, VertexClass::Sharp, VertexClass::Smooth};
+  std::string out;
+  for (int k = 0; k < 3; ++k) {
+    const std::vector<VertexClass> one{order[k]};
+    const double x = margin + 120.0 * k;
+    out += format("<circle cx=\"%.1f\" cy=\"%.1f\" r=\"4\" fill=\"%s\"/>", x + 4, y - 4,
+                  class_color(&one, 0)) +
+           format("<text x=\"%.1f\" y=\"%.1f\">%s %zu</text>\n", x + 12, y, names[k],
+                  counts[static_cast<std::size_t>(k)]);
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string mesh_points_svg(const TriangleMesh& input, const std::vector<Vec3>& points,
@@ -296,18 +330,7 @@ std::string mesh_points_svg(const TriangleMesh& input, const std::vector<Vec3>& 
   if (input.triangles.empty()) throw Error(ErrorCode::Usage, "mesh picture: empty mesh");
   const Vec3 d = options.view.normalized();
   const bool cull = is_closed(input);
-  // The triangle budget counts drawn (front-facing, on a closed mesh) triangles.
-  std::size_t drawn = input.triangles.size();
-  if (cull) {
-    drawn = 0;
-    for (std::size_t t = 0; t < input.triangles.size(); ++t)
-      if (triangle_normal(input, t).dot(d) > 0.0) ++drawn;
-  }
-  const std::size_t budget = std::max<std::size_t>(options.max_triangles, 16);
-  const TriangleMesh mesh = drawn <= budget
-                                ? input
-                                : simplify_for_picture(input, input.triangles.size() * budget /
-                                                                  std::max<std::size_t>(drawn, 1));
+  const TriangleMesh mesh = mesh_to_draw(input, d, cull, options.max_triangles);
   Vec3 up = std::abs(d.z()) < 0.95 ? Vec3::UnitZ() : Vec3::UnitY();
   const Vec3 right = up.cross(d).normalized();
   up = d.cross(right);
@@ -374,22 +397,7 @@ std::string mesh_points_svg(const TriangleMesh& input, const std::vector<Vec3>& 
         sy(mesh.positions[tri[1]]), sx(mesh.positions[tri[2]]), sy(mesh.positions[tri[2]]),
         fill.c_str(), edge != nullptr ? edge : fill.c_str(), edge != nullptr ? "0.4" : "0.6");
   }
-  // Legend.
-  if (classes != nullptr) {
-    std::array<std::size_t, 3> counts{};
-    for (VertexClass c : *classes) ++counts[static_cast<std::size_t>(c)];
-    const char* names[] = {"corner", "sharp", "smooth"};
-    const VertexClass order[] = {VertexClass::Corner, VertexClass::Sharp, VertexClass::Smooth};
-    for (int k = 0; k < 3; ++k) {
-      const std::vector<VertexClass> one{order[k]};
-      const double y = height - 8.0;
-      const double x = margin + 120.0 * k;
-      out += format("<circle cx=\"%.1f\" cy=\"%.1f\" r=\"4\" fill=\"%s\"/>", x + 4, y - 4,
-                    class_color(&one, 0)) +
-             format("<text x=\"%.1f\" y=\"%.1f\">%s %zu</text>\n", x + 12, y, names[k],
-                    counts[static_cast<std::size_t>(k)]);
-    }
-  }
+  if (classes != nullptr) out += class_legend(*classes, height - 8.0, margin);
   out += "</svg>\n";
   return out;
 }

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Internal: one 64-bit hash key for a cell of a uniform 3D grid, shared by the grids in
-// classification.cpp (bend-vertex neighbourhoods) and radius.cpp (feature samples).
+// classification/ (bend-vertex neighbourhoods, dense-input cells) and radius.cpp (feature samples).
 #pragma once
 
 #include <algorithm>

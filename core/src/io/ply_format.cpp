@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <system_error>
 #include <utility>
 
@@ -128,6 +129,38 @@ std::size_t ply_scalar_bytes(PlyScalar t) {
   return 1;
 }
 
+namespace {
+
+/// A 'property' line after its keyword: a scalar or a list, and its name. On failure returns the
+/// issue (with the offending type in `token` where the issue names one).
+std::optional<PlyHeaderIssue> parse_property(std::string_view rest, const PlyHeaderRules& rules,
+                                             PlyProperty& p, std::string_view& token) {
+  const std::string_view type = take_token(rest);
+  if (type == "list") {
+    p.is_list = true;
+    const auto count_type = ply_scalar(take_token(rest));
+    const auto item_type = ply_scalar(take_token(rest));
+    if (!count_type || !item_type) return PlyHeaderIssue::BadListType;
+    if (*count_type == PlyScalar::Float32 || *count_type == PlyScalar::Float64)
+      return PlyHeaderIssue::ListCountNotInteger;
+    p.count_type = *count_type;
+    p.type = *item_type;
+  } else {
+    const auto t = ply_scalar(type);
+    if (!t) {
+      token = type;
+      return PlyHeaderIssue::UnknownPropertyType;
+    }
+    p.type = *t;
+  }
+  p.name = std::string(take_token(rest));
+  if (p.name.empty() && (!p.is_list || rules.list_needs_name))
+    return PlyHeaderIssue::PropertyWithoutName;
+  return std::nullopt;
+}
+
+}  // namespace
+
 bool parse_ply_header(std::string_view text, const PlyHeaderRules& rules, PlyHeader& header,
                       PlyHeaderError& error) {
   LineScanner lines(
@@ -186,24 +219,8 @@ bool parse_ply_header(std::string_view text, const PlyHeaderRules& rules, PlyHea
     } else if (kw == "property") {
       if (header.elements.empty()) return fail(PlyHeaderIssue::PropertyBeforeElement);
       PlyProperty p;
-      const std::string_view type = take_token(rest);
-      if (type == "list") {
-        p.is_list = true;
-        const auto count_type = ply_scalar(take_token(rest));
-        const auto item_type = ply_scalar(take_token(rest));
-        if (!count_type || !item_type) return fail(PlyHeaderIssue::BadListType);
-        if (*count_type == PlyScalar::Float32 || *count_type == PlyScalar::Float64)
-          return fail(PlyHeaderIssue::ListCountNotInteger);
-        p.count_type = *count_type;
-        p.type = *item_type;
-      } else {
-        const auto t = ply_scalar(type);
-        if (!t) return fail(PlyHeaderIssue::UnknownPropertyType, type);
-        p.type = *t;
-      }
-      p.name = std::string(take_token(rest));
-      if (p.name.empty() && (!p.is_list || rules.list_needs_name))
-        return fail(PlyHeaderIssue::PropertyWithoutName);
+      std::string_view token;
+      if (const auto issue = parse_property(rest, rules, p, token)) return fail(*issue, token);
       header.elements.back().properties.push_back(std::move(p));
     } else {
       return fail(PlyHeaderIssue::UnknownKeyword, kw);

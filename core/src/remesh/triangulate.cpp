@@ -225,10 +225,13 @@ Attempt triangulate_once(const TriangleMesh& sub, const VertexAdjacency& adjacen
 using remesh::Attempt;
 using remesh::triangulate_once;
 
-TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdjacency& adjacency,
-                                        const std::vector<Index>& samples,
-                                        const Classification& classification,
-                                        const TriangulationOptions& options) {
+namespace {
+
+/// The samples as flags per M_sub vertex, after checking the inputs.
+std::vector<std::uint8_t> sample_flags(const TriangleMesh& sub, const VertexAdjacency& adjacency,
+                                       const std::vector<Index>& samples,
+                                       const Classification& classification,
+                                       const TriangulationOptions& options) {
   const std::size_t n = sub.positions.size();
   if (classification.classes.size() != n || adjacency.vertex_count() != n)
     throw Error(ErrorCode::Usage,
@@ -244,26 +247,15 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
                   "triangulate_samples: sample vertices out of range or repeated");
     is_sample[v] = 1;
   }
-  std::vector<std::uint8_t> feature_vertex(n);
-  for (std::size_t v = 0; v < n; ++v)
-    feature_vertex[v] = classification.classes[v] != VertexClass::Smooth;
-  remesh::progress(options, "remesh: the dual of " + std::to_string(samples.size()) +
-                                " samples on " + std::to_string(n) + " M_sub vertices");
-  std::vector<Index> vertices = samples;  // the samples, then the vertices the remesh adds
-  std::size_t snapped = 0;
-  const std::size_t max_added = std::max<std::size_t>(kMinAddedVertices, samples.size() / 2);
-  Attempt attempt;
-  {
-    const remesh::FeatureGraph graph =
-        remesh::feature_graph(sub, adjacency, feature_vertex, options);
-    if (options.snap_to_features)
-      snapped = remesh::snap_to_feature_graph(sub, adjacency, graph, feature_vertex, kSnapRings,
-                                              vertices, is_sample);
-    attempt = triangulate_once(sub, adjacency, graph, vertices, is_sample, feature_vertex, options,
-                               options.add_vertices, samples.size(), max_added);
-  }
-  const std::size_t added = vertices.size() - samples.size();
-  // Refine M_sub (1-to-4) while the dual fails: the vertices keep their indices.
+  return is_sample;
+}
+
+/// Refines M_sub (1-to-4) while the dual fails, at most options.max_refinements times: the
+/// vertices keep their indices. Returns the number of refinements.
+int refine_while_failing(const TriangleMesh& sub, std::vector<Index>& vertices,
+                         std::vector<std::uint8_t>& is_sample,
+                         std::vector<std::uint8_t>& feature_vertex, std::size_t sample_count,
+                         const TriangulationOptions& options, Attempt& attempt) {
   TriangleMesh finer;
   int level = 0;
   while (!attempt.failure.empty() && level < options.max_refinements) {
@@ -287,27 +279,64 @@ TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdj
     attempt = triangulate_once(
         refined.mesh, refined_adjacency,
         remesh::feature_graph(refined.mesh, refined_adjacency, feature_vertex, options), vertices,
-        is_sample, feature_vertex, options, false, samples.size(), 0);
+        is_sample, feature_vertex, options, false, sample_count, 0);
     attempt.result.stats.boundary_vertices_added = kept.boundary_vertices_added;
     attempt.result.stats.insertion_rounds = kept.insertion_rounds;
     finer = std::move(refined.mesh);
     ++level;
   }
-  if (!attempt.failure.empty()) {
-    // An estimate, not a search: the cells that could not be closed are about the size of
-    // those split so far, so twice the density of samples the remesh reached usually closes.
-    const TopologyStats& t = attempt.reference;
-    const std::size_t estimate = (2 * (vertices.size() + attempt.offenders) + 99) / 100 * 100;
-    throw TriangulationError(
-        "the triangulation of the " + std::to_string(samples.size()) +
-        " samples fails: " + attempt.failure + " (after adding " + std::to_string(added) +
-        " vertices in " + std::to_string(attempt.result.stats.insertion_rounds) + " rounds and " +
-        std::to_string(level) + " refinements of M_sub); the mesh (genus " +
-        std::to_string(t.genus) + ", " + std::to_string(t.boundary_loops) + " boundary loops, " +
-        std::to_string(t.components) + " components) needs an estimated ~" +
-        std::to_string(estimate) + " samples, got " + std::to_string(samples.size()) +
-        ": raise -n");
+  return level;
+}
+
+/// Why the dual did not close, and an estimate of the samples that would close it. An
+/// estimate, not a search: the cells that could not be closed are about the size of those split
+/// so far, so twice the density of samples the remesh reached usually closes.
+std::string failure_message(const Attempt& attempt, std::size_t sample_count,
+                            std::size_t vertex_count, std::size_t added, int refinements) {
+  const TopologyStats& t = attempt.reference;
+  const std::size_t estimate = (2 * (vertex_count + attempt.offenders) + 99) / 100 * 100;
+  return "the triangulation of the " + std::to_string(sample_count) +
+         " samples fails: " + attempt.failure + " (after adding " + std::to_string(added) +
+         " vertices in " + std::to_string(attempt.result.stats.insertion_rounds) + " rounds and " +
+         std::to_string(refinements) + " refinements of M_sub); the mesh (genus " +
+         std::to_string(t.genus) + ", " + std::to_string(t.boundary_loops) + " boundary loops, " +
+         std::to_string(t.components) + " components) needs an estimated ~" +
+         std::to_string(estimate) + " samples, got " + std::to_string(sample_count) + ": raise -n";
+}
+
+}  // namespace
+
+TriangulationResult triangulate_samples(const TriangleMesh& sub, const VertexAdjacency& adjacency,
+                                        const std::vector<Index>& samples,
+                                        const Classification& classification,
+                                        const TriangulationOptions& options) {
+  std::vector<std::uint8_t> is_sample =
+      sample_flags(sub, adjacency, samples, classification, options);
+  const std::size_t n = sub.positions.size();
+  std::vector<std::uint8_t> feature_vertex(n);
+  for (std::size_t v = 0; v < n; ++v)
+    feature_vertex[v] = classification.classes[v] != VertexClass::Smooth;
+  remesh::progress(options, "remesh: the dual of " + std::to_string(samples.size()) +
+                                " samples on " + std::to_string(n) + " M_sub vertices");
+  std::vector<Index> vertices = samples;  // the samples, then the vertices the remesh adds
+  std::size_t snapped = 0;
+  const std::size_t max_added = std::max<std::size_t>(kMinAddedVertices, samples.size() / 2);
+  Attempt attempt;
+  {
+    const remesh::FeatureGraph graph =
+        remesh::feature_graph(sub, adjacency, feature_vertex, options);
+    if (options.snap_to_features)
+      snapped = remesh::snap_to_feature_graph(sub, adjacency, graph, feature_vertex, kSnapRings,
+                                              vertices, is_sample);
+    attempt = triangulate_once(sub, adjacency, graph, vertices, is_sample, feature_vertex, options,
+                               options.add_vertices, samples.size(), max_added);
   }
+  const std::size_t added = vertices.size() - samples.size();
+  const int level = refine_while_failing(sub, vertices, is_sample, feature_vertex, samples.size(),
+                                         options, attempt);
+  if (!attempt.failure.empty())
+    throw TriangulationError(
+        failure_message(attempt, samples.size(), vertices.size(), added, level));
   attempt.result.stats.refinements = level;
   attempt.result.added_vertices.assign(
       vertices.begin() + static_cast<std::ptrdiff_t>(samples.size()), vertices.end());
