@@ -72,7 +72,7 @@ int run(int argc, char** argv) {
     options.triangulation.add_vertices = add_vertices;
     options.remesh_mode =
         mode == "quality" ? bluenoise::RemeshMode::Quality : bluenoise::RemeshMode::Exact;
-    options.on_stage = [](std::string_view stage, double ms) {
+    options.hooks.on_stage = [](std::string_view stage, double ms) {
       std::cerr << "bluenoise-remesh: " << stage << " " << ms << " ms\n" << std::flush;
     };
     const auto r = bluenoise::sample_file(input, options);

@@ -615,10 +615,10 @@ TEST(SamplingRequest, OutputProblemsAreFoundInOneOrderForEveryFrontEnd) {
 TEST(SamplingRequest, TheCancelTokenReachesThePipelineOptions) {
   std::atomic<bool> raised{false};
   const PipelineOptions options = pipeline_options(SamplingRequest{}, CancelFlag{&raised});
-  EXPECT_NO_THROW(options.sampling.cancel.check());
+  EXPECT_NO_THROW(options.hooks.cancel.check());
   raised = true;
-  EXPECT_THROW(options.sampling.cancel.check(), Cancelled);
-  EXPECT_NO_THROW(pipeline_options(SamplingRequest{}).sampling.cancel.check()) << "default: never";
+  EXPECT_THROW(options.hooks.cancel.check(), Cancelled);
+  EXPECT_NO_THROW(pipeline_options(SamplingRequest{}).hooks.cancel.check()) << "default: never";
 }
 
 TEST(JobFileName, GivesTheIdOrNothing) {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <map>
 #include <set>
@@ -221,7 +222,7 @@ TEST(Triangulation, SameSeedSameRemesh) {
 TEST(Triangulation, StageIsTimedAndReported) {
   std::vector<std::string> stages;
   PipelineOptions options = remesh_options(400);
-  options.on_stage = [&](std::string_view stage, double) { stages.emplace_back(stage); };
+  options.hooks.on_stage = [&](std::string_view stage, double) { stages.emplace_back(stage); };
   const PipelineResult r = sample_mesh(make_shape("sphere"), options);
   EXPECT_NE(std::find(stages.begin(), stages.end(), "triangulate"), stages.end());
   EXPECT_GT(r.report.timings.triangulate, 0.0);
@@ -231,6 +232,26 @@ TEST(Triangulation, StageIsTimedAndReported) {
   EXPECT_FALSE(none.remesh.has_value());
   EXPECT_FALSE(none.report.remesh.has_value());
   EXPECT_EQ(none.report.timings.triangulate, 0.0);
+}
+
+TEST(Triangulation, HooksReachTheStagesAndStayOutOfTheReport) {
+  std::atomic<bool> raised{false};
+  std::size_t lines = 0;
+  PipelineOptions options = remesh_options(400);
+  options.hooks.cancel = CancelFlag{&raised};
+  options.hooks.on_progress = [&](std::string_view line) {
+    lines += line.starts_with("remesh: the dual of") ? 1 : 0;
+  };
+  const PipelineResult r = sample_mesh(make_shape("sphere"), options);
+  EXPECT_EQ(lines, 1u) << "the remesh's progress lines reach hooks.on_progress";
+  // The report records settings only: no caller's flag or closure.
+  EXPECT_EQ(r.report.options.sampling.cancel.flag, nullptr);
+  EXPECT_EQ(r.report.options.classification.cancel.flag, nullptr);
+  EXPECT_EQ(r.report.options.triangulation.cancel.flag, nullptr);
+  EXPECT_FALSE(r.report.options.triangulation.on_progress);
+  // The one token reaches the stages: raised, the run stops with Cancelled.
+  raised = true;
+  EXPECT_THROW((void)sample_mesh(make_shape("sphere"), options), Cancelled);
 }
 
 TEST(Triangulation, TooFewSamplesForTheHandlesGainVerticesAndKeepTheGenus) {
@@ -262,7 +283,7 @@ TEST(Triangulation, FarTooFewSamplesFailOnceWithAnEstimateAndNoResampling) {
   PipelineOptions options = remesh_options(6);
   options.triangulation.max_insertion_rounds = 0;  // what a hopeless count looks like
   int sampled = 0;
-  options.on_stage = [&](std::string_view stage, double) { sampled += stage == "sample"; };
+  options.hooks.on_stage = [&](std::string_view stage, double) { sampled += stage == "sample"; };
   try {
     static_cast<void>(sample_mesh(plate, options));
     FAIL() << "a genus-5 plate cannot be triangulated with ~6 samples and no added vertices";

@@ -16,8 +16,8 @@ namespace {
 
 /// Records a finished stage: reports it and gives a raised cancel flag its chance.
 void finish_stage(const PipelineOptions& options, std::string_view stage, double ms) {
-  if (options.on_stage) options.on_stage(stage, ms);
-  options.sampling.cancel.check();
+  if (options.hooks.on_stage) options.hooks.on_stage(stage, ms);
+  options.hooks.cancel.check();
 }
 
 PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& requested);
@@ -125,14 +125,23 @@ CountedSampling sample_to_count(const TriangleMesh& sub, const VertexAdjacency& 
   return result;
 }
 
+/// s with the stages' own hook fields unset (PipelineSettings).
+PipelineSettings without_hooks(PipelineSettings s) {
+  s.sampling.cancel = {};
+  s.classification.cancel = {};
+  s.triangulation.cancel = {};
+  s.triangulation.on_progress = {};
+  return s;
+}
+
 /// The options with the defaults filled in: alpha for the feature mode, and R_min at that alpha,
-/// which sets the voting scale (classification.h).
+/// which sets the voting scale (classification.h); and the hooks handed on to the stages' own
+/// fields, the one place they are.
 PipelineOptions resolved(const PipelineOptions& requested, double area) {
-  PipelineOptions options = requested;
+  PipelineOptions options{without_hooks(requested), requested.hooks};
   if (!(options.sampling.alpha > 0.0))
     options.sampling.alpha =
         options.features == FeatureMode::Uniform ? kDefaultUniformAlpha : kDefaultAlpha;
-  options.classification.cancel = options.sampling.cancel;
   if (options.triangulate && options.remesh_mode == RemeshMode::Quality) {
     options.sampling.c[static_cast<std::size_t>(VertexClass::Sharp)] = 0.0;
     options.triangulation.snap_to_features = true;
@@ -142,6 +151,10 @@ PipelineOptions resolved(const PipelineOptions& requested, double area) {
   if (!(options.classification.r_min > 0.0))
     options.classification.r_min =
         minimum_radius(area, options.sampling.target_samples, options.sampling.alpha);
+  options.sampling.cancel = options.hooks.cancel;
+  options.classification.cancel = options.hooks.cancel;
+  options.triangulation.cancel = options.hooks.cancel;
+  options.triangulation.on_progress = options.hooks.on_progress;
   return options;
 }
 
@@ -161,7 +174,7 @@ MeshPlan plan_meshes(const PipelineOptions& options, double area, double bbox_di
   plan.sub_options = {.mode = options.subdivision,
                       .levels = options.subdivision_levels,
                       .max_vertices = options.max_subdivided_vertices,
-                      .cancel = options.sampling.cancel};
+                      .cancel = options.hooks.cancel};
   if (options.subdivision == SubdivisionMode::Auto) {
     const double r_min =
         minimum_radius(area, options.sampling.target_samples, options.sampling.alpha);
@@ -221,7 +234,6 @@ void remesh_stage(const TriangleMesh& input, const TriangleMesh& sub,
                   PipelineResult& result) {
   SamplingReport& report = result.report;
   TriangulationOptions tri_options = options.triangulation;
-  tri_options.cancel = options.sampling.cancel;
   tri_options.relax_surface = &input;  // M_sub's surface, with fewer triangles
   if (!(tri_options.max_boundary_gap > 0.0)) tri_options.max_boundary_gap = 4.0 * sampled.r_min;
   TriangulationResult remesh =
@@ -240,7 +252,7 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
   PipelineOptions options = resolved(requested, area);
   PipelineResult result;
   SamplingReport& report = result.report;
-  report.options = options;
+  report.options = without_hooks(options);
   report.area = area;
   report.bbox_diagonal = bounding_box(mesh.positions).diagonal();
   if (!(report.area > 0.0))
@@ -304,7 +316,7 @@ PipelineResult run_pipeline(const TriangleMesh& mesh, const PipelineOptions& req
                                             requested.sampling.alpha > 0.0, options.sampling);
   report.options.sampling.alpha = options.sampling.alpha;
   report.timings.sample = clock.lap();
-  if (options.on_stage) options.on_stage("sample", report.timings.sample);
+  if (options.hooks.on_stage) options.hooks.on_stage("sample", report.timings.sample);
   record_sampling(sampled, report);
   if (options.triangulate)
     remesh_stage(mesh, sub.mesh, adjacency, classification, sampled, options, clock, result);

@@ -105,7 +105,7 @@ void write_text_file(const std::string& path, const std::string& text) {
 
 int run_sample(const SampleArgs& args) {
   PipelineOptions options = service::pipeline_options(sampling_request(args));
-  options.triangulation.on_progress = [](std::string_view line) { spdlog::info("{}", line); };
+  options.hooks.on_progress = [](std::string_view line) { spdlog::info("{}", line); };
 
   std::optional<tbb::global_control> threads;
   if (args.threads > 0)

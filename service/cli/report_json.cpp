@@ -65,7 +65,7 @@ nlohmann::json remesh_quality_to_json(const RemeshQuality& q) {
 
 // Long by design: one JSON literal, laid out as the report is (config/result.schema.json).
 nlohmann::json report_to_json(const SamplingReport& r) {
-  const PipelineOptions& o = r.options;
+  const PipelineSettings& o = r.options;
   const RepairReport& rep = r.repair;
   nlohmann::json subdivision =
       o.subdivision == SubdivisionMode::Auto

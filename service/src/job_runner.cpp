@@ -349,11 +349,11 @@ JobRun run_job(const JobContext& context, const std::string& job_path, const std
       check_free_space(fs, context.spool_root, "spool", config.min_free_bytes);
 
     PipelineOptions options = pipeline_options(job, context.cancel);
-    options.on_stage = [&](std::string_view stage, double ms) {
+    options.hooks.on_stage = [&](std::string_view stage, double ms) {
       timings[std::string(stage)] = ms;
       if (context.on_stage) context.on_stage(stage, ms);
     };
-    options.triangulation.on_progress = context.on_progress;
+    options.hooks.on_progress = context.on_progress;
     FileIdentity input_identity;
     std::string mesh_bytes = read_input_mesh(fs, config, job, file_name, input_identity);
     check_outputs(fs, config, job, file_name, input_identity);

@@ -26,7 +26,7 @@ PipelineOptions pipeline_options(const SamplingRequest& request, CancelFlag canc
   options.sampling.geodesic = request.geodesic;
   options.sampling.conflict = request.conflict;
   options.sampling.alpha = request.alpha;
-  options.sampling.cancel = cancel;
+  options.hooks.cancel = cancel;
   options.features = request.features ? FeatureMode::Classify : FeatureMode::Uniform;
   if (request.paper_classifier) options.classification = paper_classification();
   if (request.subdivision_levels) {

@@ -46,7 +46,11 @@ enum class FeatureMode {
   Uniform,   ///< no classification: every vertex smooth, constant radius 2 R_min
 };
 
-struct PipelineOptions {
+/// What a run does: every setting, and nothing that points into the caller (SamplingReport keeps
+/// a copy). The stages' own hook fields in it (sampling.cancel, classification.cancel,
+/// triangulation.cancel and triangulation.on_progress) are left unset: a run sets them from
+/// PipelineOptions::hooks, and the report's copy has them unset.
+struct PipelineSettings {
   /// sampling.alpha <= 0 means the calibrated default for the feature mode (kDefaultAlpha or
   /// kDefaultUniformAlpha); the report gives the value used.
   SamplingOptions sampling{.alpha = 0.0};
@@ -68,10 +72,23 @@ struct PipelineOptions {
   RemeshMode remesh_mode = RemeshMode::Exact;
   TriangulationOptions triangulation;
   RemeshMeasureOptions remesh_measure;
+};
+
+/// How a caller follows and stops a run: one cancel token and two callbacks, passed on by the
+/// pipeline to every stage. Each may be empty.
+struct PipelineHooks {
+  /// Polled by every stage (subdivision, classification, geodesics, triangulation); a raised
+  /// flag makes the run throw Cancelled.
+  CancelFlag cancel{};
   /// Called after each stage with its name ("load", "repair", "subdivide", "classify",
-  /// "sample", "triangulate") and wall time in ms; the service logs these as they happen. May be
-  /// empty.
+  /// "sample", "triangulate") and wall time in ms; the service logs these as they happen.
   std::function<void(std::string_view stage, double ms)> on_stage;
+  /// The remesh's progress lines (TriangulationOptions::on_progress).
+  std::function<void(std::string_view line)> on_progress;
+};
+
+struct PipelineOptions : PipelineSettings {
+  PipelineHooks hooks;
 };
 
 /// Wall-clock milliseconds per stage (docs/design.md §3); stages a run did not do stay 0.
@@ -100,8 +117,8 @@ struct SamplingReport {
   double subdivided_longest_edge = 0.0;
   double h_sub = 0.0;             ///< auto: target longest edge; uniform: 0
   std::size_t vote_vertices = 0;  ///< vertices of the mesh the normal tensors were integrated on
-  // Parameters actually used
-  PipelineOptions options;
+  // Parameters actually used (defaults resolved; no hooks)
+  PipelineSettings options;
   double sigma = 0.0;
   double r_min = 0.0;
   // Outcome
@@ -165,7 +182,7 @@ struct SamplingMeshes {
 
 /// Repairs and samples a mesh already read (read_mesh or read_mesh_from_memory); `load_ms` is
 /// reported as the load time. Throws like sample_mesh, and Cancelled when
-/// options.sampling.cancel is raised.
+/// options.hooks.cancel is raised.
 [[nodiscard]] PipelineResult sample_loaded(const LoadedMesh& loaded, const std::string& name,
                                            double load_ms, const PipelineOptions& options);
 

@@ -41,8 +41,9 @@ enum class OutputProblem {
 };
 [[nodiscard]] OutputProblem output_problem(const SamplingRequest& request);
 
-/// The pipeline options for `request`. `cancel` is the one token of the run: the pipeline hands
-/// options.sampling.cancel on to every stage (classification, geodesics, triangulation).
+/// The pipeline options for `request`. `cancel` is the one token of the run (options.hooks.cancel):
+/// the pipeline hands it on to every stage (subdivision, classification, geodesics,
+/// triangulation).
 [[nodiscard]] PipelineOptions pipeline_options(const SamplingRequest& request,
                                                CancelFlag cancel = {});
 
