@@ -212,7 +212,7 @@ for m in mesh_names:
     res["meshes"][m] = rows
 U.dump(os.path.join(outdir, "compare.json"), res)
 # Small, committed: per tool/mode the time, whole-process wall, peak RSS and the ratios of the
-# issue's targets (ours approximate, default options, against each peer).
+# speed targets (ours approximate, default options, against each peer).
 summary = {"meta": meta, "command": "bench/run_compare.sh", "rows": []}
 for m, rows in res["meshes"].items():
     ours = rows[0]

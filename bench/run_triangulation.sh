@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# Issue 3: the triangulation of the samples (sample_file with triangulate = true) against the
+# The triangulation of the samples (sample_file with triangulate = true) against the
 # sampling stage, and its quality beside CGAL 5.5's isotropic remeshing at the same vertex
 # count, on the paper's three CAD meshes at N = 1,000 and 10,000.
 #
@@ -185,7 +185,7 @@ manifold, consistently oriented like the input, no duplicate or degenerate trian
 |---|---|---|---|---|
 """ + "\n".join(quality_goals) + """
 
-## FANDISK at N = 1,000: the issue's targets
+## FANDISK at N = 1,000: the quality targets
 
 | target | """ + " | ".join(f"{w}: met | {w}" for w in targets) + """ |
 |---|""" + "---|---|" * len(targets) + """
