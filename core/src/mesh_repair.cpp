@@ -33,6 +33,8 @@ Index tail(const std::vector<Triangle>& tris, std::uint32_t c) { return tris[c /
 // is compared with the kept ones in the 27 cells around it). Not analysis.cpp's PointGrid,
 // which is built once over a fixed point set and answers nearest-point queries ring by ring
 // within clamped bounds; nor the STL reader's welder, which merges only identical positions.
+// Nor detail::pack_cell's keys: a cell is the weld tolerance, which may be far below 2^-20 of
+// the box, so a coordinate needs more than pack_cell's 21 bits.
 struct CellKey {
   std::int64_t x, y, z;
   bool operator==(const CellKey&) const = default;
