@@ -38,9 +38,27 @@ add_executable(bluenoise-classification classification_main.cpp)
 target_link_libraries(bluenoise-classification PRIVATE bluenoise::core TBB::tbb CLI11::CLI11
                       bluenoise_flags)
 
+# bluenoise-remesh-halfedge MESH... [-n N]...: the remesh's flips (directed-edge hash map) against
+# the same flips on OpenMesh's halfedge mesh, on the inputs the pipeline passes them; see
+# bench/results/openmesh_remesh.md. --wrap routes the library's calls to flip_edges through the
+# program (to capture them); the symbol is flip_edges' mangled name (a changed signature fails
+# the link).
+set(flip_edges_symbol
+    _ZN9bluenoise6remesh10flip_edgesERNS_12TriangleMeshESt13unordered_setImSt4hashImESt8equal_toImESaImEEdRKNS_10CancelFlagE)
+add_executable(bluenoise-remesh-halfedge remesh_halfedge_main.cpp)
+target_include_directories(bluenoise-remesh-halfedge PRIVATE ${PROJECT_SOURCE_DIR}/core/src/remesh)
+target_link_libraries(bluenoise-remesh-halfedge PRIVATE bluenoise::core OpenMeshCore TBB::tbb
+                      CLI11::CLI11 bluenoise_flags)
+target_link_options(bluenoise-remesh-halfedge PRIVATE "LINKER:--wrap=${flip_edges_symbol}")
+target_compile_definitions(bluenoise-remesh-halfedge
+                           PRIVATE BLUENOISE_FLIP_EDGES_SYMBOL="${flip_edges_symbol}")
+# As for bluenoise::openmesh: OpenMesh's property containers trip GCC's -Wmaybe-uninitialized.
+target_compile_options(bluenoise-remesh-halfedge PRIVATE
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+
 # Every benchmark program allocates as the `bluenoise` executable does (transparent huge pages
 # for large blocks, service/cli/huge_page_new.cpp), so in-process figures match the CLI's.
 foreach(program bluenoise-quality bluenoise-subdivision-curve bluenoise-refine bluenoise-direct
-                bluenoise-remesh bluenoise-floor bluenoise-classification)
+                bluenoise-remesh bluenoise-floor bluenoise-classification bluenoise-remesh-halfedge)
   target_link_libraries(${program} PRIVATE bluenoise_huge_page_new)
 endforeach()
