@@ -38,8 +38,8 @@ add_executable(bluenoise-classification classification_main.cpp)
 target_link_libraries(bluenoise-classification PRIVATE bluenoise::core TBB::tbb CLI11::CLI11
                       bluenoise_flags)
 
-# bluenoise-remesh-halfedge MESH... [-n N]...: the remesh's flips (directed-edge hash map) against
-# the same flips on OpenMesh's halfedge mesh, on the inputs the pipeline passes them; see
+# bluenoise-remesh-halfedge MESH... [-n N]...: the remesh's flips (OpenMesh's halfedge mesh)
+# against the same flips on a directed-edge hash map, on the inputs the pipeline passes them; see
 # bench/results/openmesh_remesh.md. --wrap routes the library's calls to flip_edges through the
 # program (to capture them); the symbol is flip_edges' mangled name (a changed signature fails
 # the link).

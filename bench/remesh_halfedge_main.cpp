@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // bluenoise-remesh-halfedge [-n N]... [--runs R] MESH...: the remesh's Delaunay flips
-// (remesh::flip_edges, a directed-edge hash map) against the same algorithm on OpenMesh's
-// halfedge mesh, on the meshes flip_edges receives inside the pipeline; also the defect check
-// (remesh::find_defects) against building the OpenMesh mesh alone. One markdown table on stdout;
-// see bench/results/openmesh_remesh.md.
+// (remesh::flip_edges, on OpenMesh's halfedge mesh) against the same algorithm on a directed-edge
+// hash map (how the library did it before), on the meshes flip_edges receives inside the
+// pipeline; also the defect check (remesh::find_defects) against building the OpenMesh mesh
+// alone. One markdown table on stdout; see bench/results/openmesh_remesh.md.
 //
 // The inputs are the real ones: the program is linked with --wrap on flip_edges (see
 // bench/CMakeLists.txt), so sample_file's calls go through capture_flip_input(), which keeps a
@@ -11,7 +11,6 @@
 #include <oneapi/tbb/global_control.h>
 
 #include <CLI/CLI.hpp>
-#include <OpenMesh/Core/Mesh/DefaultTriMesh.hh>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -20,6 +19,8 @@
 #include <numbers>
 #include <optional>
 #include <string>
+#include <tuple>
+#include <unordered_map>
 #include <unordered_set>
 #include <utility>
 #include <vector>
@@ -27,6 +28,7 @@
 #include "bench_main.h"
 #include "bluenoise/errors.h"
 #include "bluenoise/pipeline.h"
+#include "halfedge_mesh.h"
 #include "remesh_internal.h"
 
 namespace bluenoise::remesh {
@@ -62,48 +64,27 @@ FlipResult capture_flip_input(TriangleMesh& mesh, std::unordered_set<std::uint64
 
 namespace {
 
-using OpenMesh::TriMesh;
-using VH = OpenMesh::VertexHandle;
-
-/// TriMesh of `mesh` (vertex i and face f keep their indices); nullopt when add_face refuses
-/// a triangle (a non-manifold or inconsistently oriented configuration).
-std::optional<TriMesh> build_openmesh(const TriangleMesh& mesh) {
-  TriMesh om;
-  om.reserve(mesh.positions.size(), 3 * mesh.triangles.size() / 2 + 3, mesh.triangles.size());
-  for (const Vec3& p : mesh.positions) om.add_vertex(TriMesh::Point(p.x(), p.y(), p.z()));
-  for (const Triangle& t : mesh.triangles)
-    if (!om.add_face(VH(static_cast<int>(t[0])), VH(static_cast<int>(t[1])),
-                     VH(static_cast<int>(t[2])))
-             .is_valid())
-      return std::nullopt;
-  return om;
-}
-
-/// flips.cpp's Flipper on OpenMesh's halfedge mesh: the same criterion, feature rule, order and
-/// limit. Geometry is read from `mesh.positions` (the same doubles as the hash-map version).
-class OpenMeshFlipper {
+/// The flips as the library ran them before it used OpenMesh: each edge's two faces found in a
+/// hash map from directed edge to face (the reference of this benchmark).
+class HashMapFlipper {
  public:
-  OpenMeshFlipper(TriangleMesh& mesh, TriMesh om, std::unordered_set<std::uint64_t> protected_edges,
-                  double cos_max_dihedral)
-      : mesh_(mesh),
-        om_(std::move(om)),
-        protected_(std::move(protected_edges)),
-        cos_max_(cos_max_dihedral) {
+  HashMapFlipper(TriangleMesh& mesh, std::unordered_set<std::uint64_t> protected_edges,
+                 double cos_max_dihedral)
+      : mesh_(mesh), protected_(std::move(protected_edges)), cos_max_(cos_max_dihedral) {
+    const auto& tris = mesh_.triangles;
     face_count_.assign(mesh_.positions.size(), 0);
-    for (const Triangle& t : mesh_.triangles)
-      for (Index v : t) ++face_count_[v];
-    slot_.resize(mesh_.triangles.size());
-    for (std::size_t f = 0; f < slot_.size(); ++f) slot_[f] = static_cast<std::uint32_t>(f);
+    for (std::size_t f = 0; f < tris.size(); ++f)
+      for (int i = 0; i < 3; ++i) {
+        half_[directed_key(tris[f][i], tris[f][(i + 1) % 3])] = static_cast<std::uint32_t>(f);
+        ++face_count_[tris[f][i]];
+      }
   }
 
   std::size_t run(const CancelFlag& cancel) {
     std::vector<std::uint64_t> stack;
-    stack.reserve(om_.n_edges());
-    for (const auto e : om_.edges())
-      if (!e.is_boundary())
-        stack.push_back(
-            edge_key(static_cast<Index>(e.v0().idx()), static_cast<Index>(e.v1().idx())));
-    std::sort(stack.begin(), stack.end());
+    for (const auto& [key, f] : half_)
+      if ((key >> 32) < (key & 0xffffffffu)) stack.push_back(key);
+    std::sort(stack.begin(), stack.end());  // deterministic order
     std::size_t flips = 0;
     const std::size_t limit = 20 * mesh_.triangles.size() + 100;
     while (!stack.empty() && flips < limit) {
@@ -117,38 +98,34 @@ class OpenMeshFlipper {
     return flips;
   }
 
-  /// Writes the faces back into mesh_.triangles, each in the slot and rotation flips.cpp gives.
-  void write_back() {
-    for (const auto f : om_.faces()) {
-      const auto h = om_.halfedge_handle(f);
-      const auto h1 = om_.next_halfedge_handle(h);
-      mesh_.triangles[slot_[static_cast<std::size_t>(f.idx())]] = {
-          static_cast<Index>(om_.to_vertex_handle(h).idx()),
-          static_cast<Index>(om_.to_vertex_handle(h1).idx()),
-          static_cast<Index>(om_.to_vertex_handle(om_.next_halfedge_handle(h1)).idx())};
-    }
-  }
-
+  /// The feature edges after run(): a flipped feature edge is replaced by its two halves.
   [[nodiscard]] const std::unordered_set<std::uint64_t>& protected_edges() const {
     return protected_;
   }
 
  private:
+  /// Triangle (a, b, m) is flat with m between a and b.
   [[nodiscard]] bool apex_on_edge(Index m, Index a, Index b) const {
     const auto& p = mesh_.positions;
     return triangle_quality(p[a], p[b], p[m]) < kDegenerateQuality &&
            corner_angle(p[m], p[a], p[b]) > 2.0 * std::numbers::pi / 3.0;
   }
 
+  [[nodiscard]] Index third(std::uint32_t f, Index a, Index b) const {
+    for (Index v : mesh_.triangles[f])
+      if (v != a && v != b) return v;
+    return a;
+  }
+
   bool try_flip(Index a, Index b, std::vector<std::uint64_t>& stack) {
-    const auto h = om_.find_halfedge(VH(static_cast<int>(a)), VH(static_cast<int>(b)));
-    if (!h.is_valid()) return false;
-    const auto o = om_.opposite_halfedge_handle(h);
-    if (om_.is_boundary(h) || om_.is_boundary(o)) return false;
+    const auto i1 = half_.find(directed_key(a, b));
+    const auto i2 = half_.find(directed_key(b, a));
+    if (i1 == half_.end() || i2 == half_.end()) return false;
     if (face_count_[a] <= 3 || face_count_[b] <= 3) return false;
-    // f1 = (a, b, c) on h, f2 = (b, a, d) on o.
-    const auto c = static_cast<Index>(om_.to_vertex_handle(om_.next_halfedge_handle(h)).idx());
-    const auto d = static_cast<Index>(om_.to_vertex_handle(om_.next_halfedge_handle(o)).idx());
+    const std::uint32_t f1 = i1->second, f2 = i2->second;  // f1 = (a, b, c), f2 = (b, a, d)
+    const Index c = third(f1, a, b), d = third(f2, a, b);
+    // A feature edge is flipped only when a sample lies on it (a flat triangle whose apex is
+    // between a and b): the feature then runs a - apex - b, along the edges the flip keeps.
     Index on_feature = kNoLabel;
     if (protected_.count(edge_key(a, b)) != 0) {
       if (apex_on_edge(c, a, b)) {
@@ -159,7 +136,7 @@ class OpenMeshFlipper {
         return false;
       }
     }
-    if (c == d || om_.find_halfedge(VH(static_cast<int>(c)), VH(static_cast<int>(d))).is_valid())
+    if (c == d || half_.count(directed_key(c, d)) != 0 || half_.count(directed_key(d, c)) != 0)
       return false;
     const auto& p = mesh_.positions;
     const double old_min =
@@ -173,16 +150,19 @@ class OpenMeshFlipper {
     const bool degenerate = q1 < 0.05 || q2 < 0.05;
     if (!degenerate && n1.dot(n2) < cos_max_) return false;
     if (n3.dot(n4) < cos_max_) return false;
+    // The normal of a flat triangle is rounding noise: the fold test uses the other's alone.
     const Vec3 mean = (q1 < kDegenerateQuality ? Vec3::Zero() : n1) +
                       (q2 < kDegenerateQuality ? Vec3::Zero() : n2);
     if (!(n3.dot(mean) > 0.0) || !(n4.dot(mean) > 0.0)) return false;
     if (!degenerate && (n3.dot(n1) < cos_max_ || n4.dot(n2) < cos_max_)) return false;
-    // OpenMesh turns f1 into (c, a, d) and f2 into (d, b, c), each starting at its new vertex;
-    // flips.cpp puts (d, b, c) in f1's slot: swap the slots.
-    const auto f1 = static_cast<std::size_t>(om_.face_handle(h).idx());
-    const auto f2 = static_cast<std::size_t>(om_.face_handle(o).idx());
-    om_.flip(om_.edge_handle(h));
-    std::swap(slot_[f1], slot_[f2]);
+    // (a, b, c) + (b, a, d) -> (d, b, c) + (c, a, d).
+    for (auto [u, v] : {std::pair{a, b}, {b, c}, {c, a}, {b, a}, {a, d}, {d, b}})
+      half_.erase(directed_key(u, v));
+    mesh_.triangles[f1] = {d, b, c};
+    mesh_.triangles[f2] = {c, a, d};
+    for (auto [u, v, f] :
+         {std::tuple{d, b, f1}, {b, c, f1}, {c, d, f1}, {c, a, f2}, {a, d, f2}, {d, c, f2}})
+      half_[directed_key(u, v)] = f;
     if (on_feature != kNoLabel) {
       protected_.erase(edge_key(a, b));
       protected_.insert(edge_key(a, on_feature));
@@ -197,11 +177,10 @@ class OpenMeshFlipper {
   }
 
   TriangleMesh& mesh_;
-  TriMesh om_;
   std::unordered_set<std::uint64_t> protected_;
   double cos_max_;
+  std::unordered_map<std::uint64_t, std::uint32_t> half_;
   std::vector<std::uint32_t> face_count_;
-  std::vector<std::uint32_t> slot_;  // face index -> index in mesh_.triangles
 };
 
 using Clock = std::chrono::steady_clock;
@@ -217,18 +196,17 @@ double median(std::vector<double> v) {
 }
 
 struct Row {
-  std::size_t triangles = 0, flips = 0, om_flips = 0, differing = 0;
+  std::size_t triangles = 0, flips = 0, hash_flips = 0, differing = 0;
   bool same_features = false;
-  double hash_ms = 0, om_ms = 0, om_build_ms = 0, om_flip_ms = 0, om_write_ms = 0;
-  double defects_ms = 0, om_check_ms = 0;
+  double om_ms = 0, hash_ms = 0, defects_ms = 0, om_check_ms = 0;
 };
 
 Row measure(const FlipInput& in, int runs) {
   Row row;
   row.triangles = in.mesh.triangles.size();
-  std::vector<double> hash, om, build, flip, write, defects, check;
-  TriangleMesh hash_out, om_out;
-  std::unordered_set<std::uint64_t> hash_features, om_features;
+  std::vector<double> om, hash, defects, check;
+  TriangleMesh om_out, hash_out;
+  std::unordered_set<std::uint64_t> om_features, hash_features;
   const CancelFlag cancel{};
   for (int r = 0; r < runs; ++r) {
     // The copies are the caller's in both versions (flip_if_valid copies the mesh and the set).
@@ -236,27 +214,16 @@ Row measure(const FlipInput& in, int runs) {
     std::unordered_set<std::uint64_t> e1 = in.feature_edges;
     auto t0 = Clock::now();
     FlipResult done = real_flip_edges(m1, std::move(e1), in.cos_max_dihedral, cancel);
-    hash.push_back(ms_since(t0));
+    om.push_back(ms_since(t0));  // the library's: halfedge mesh built, flipped, written back
     row.flips = done.flips;
 
     TriangleMesh m2 = in.mesh;
     std::unordered_set<std::uint64_t> e2 = in.feature_edges;
     t0 = Clock::now();
-    std::optional<TriMesh> om_mesh = build_openmesh(m2);
-    if (!om_mesh) throw Error(ErrorCode::Internal, "OpenMesh refused a triangle of the flip input");
-    const double t_build = ms_since(t0);
-    auto t1 = Clock::now();
-    OpenMeshFlipper flipper(m2, std::move(*om_mesh), std::move(e2), in.cos_max_dihedral);
-    row.om_flips = flipper.run(cancel);
-    const double t_flip = ms_since(t1);
-    t1 = Clock::now();
-    flipper.write_back();
-    const double t_write = ms_since(t1);
-    om.push_back(ms_since(t0));
-    build.push_back(t_build);
-    flip.push_back(t_flip);
-    write.push_back(t_write);
-    om_features = flipper.protected_edges();
+    HashMapFlipper flipper(m2, std::move(e2), in.cos_max_dihedral);
+    row.hash_flips = flipper.run(cancel);
+    hash.push_back(ms_since(t0));
+    hash_features = flipper.protected_edges();
 
     // The defect check on what verify() then receives (the flipped mesh).
     t0 = Clock::now();
@@ -264,22 +231,19 @@ Row measure(const FlipInput& in, int runs) {
     defects.push_back(ms_since(t0));
     static_cast<void>(d);
     t0 = Clock::now();
-    const bool built = build_openmesh(m1).has_value();
+    const bool built = to_halfedge_mesh(m1).has_value();
     check.push_back(ms_since(t0));
     if (!built) throw Error(ErrorCode::Internal, "OpenMesh refused a triangle of the flipped mesh");
 
-    hash_out = std::move(m1);
-    hash_features = std::move(done.feature_edges);
-    om_out = std::move(m2);
+    om_out = std::move(m1);
+    om_features = std::move(done.feature_edges);
+    hash_out = std::move(m2);
   }
-  for (std::size_t f = 0; f < hash_out.triangles.size(); ++f)
-    row.differing += hash_out.triangles[f] != om_out.triangles[f] ? 1 : 0;
-  row.same_features = hash_features == om_features;
-  row.hash_ms = median(hash);
+  for (std::size_t f = 0; f < om_out.triangles.size(); ++f)
+    row.differing += om_out.triangles[f] != hash_out.triangles[f] ? 1 : 0;
+  row.same_features = om_features == hash_features;
   row.om_ms = median(om);
-  row.om_build_ms = median(build);
-  row.om_flip_ms = median(flip);
-  row.om_write_ms = median(write);
+  row.hash_ms = median(hash);
   row.defects_ms = median(defects);
   row.om_check_ms = median(check);
   return row;
@@ -301,9 +265,8 @@ int run(int argc, char** argv) {
                               static_cast<std::size_t>(std::max(1, threads)));
   std::printf(
       "| mesh | N | triangles | flips | hash-map ms | OpenMesh ms (build+flip+write-back) | "
-      "ratio | same triangles | OpenMesh build / flip / write-back ms | find_defects ms | "
-      "OpenMesh build of flipped mesh ms |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "ratio | same triangles | find_defects ms | OpenMesh build of flipped mesh ms |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string& input : inputs)
     for (std::size_t n : counts) {
       PipelineOptions options;
@@ -313,17 +276,15 @@ int run(int argc, char** argv) {
       static_cast<void>(sample_file(input, options));
       if (g_last_input.calls == 0) throw Error(ErrorCode::Internal, input + ": no flip pass ran");
       const Row row = measure(g_last_input, runs);
-      const bool same = row.differing == 0 && row.same_features && row.flips == row.om_flips;
-      std::printf(
-          "| %s | %zu | %zu | %zu | %.2f | %.2f | %.2f | %s | %.2f / %.2f / %.2f | %.2f | %.2f "
-          "|\n",
-          std::filesystem::path(input).filename().string().c_str(), n, row.triangles, row.flips,
-          row.hash_ms, row.om_ms, row.om_ms / row.hash_ms,
-          same ? "yes"
-               : ("no (" + std::to_string(row.differing) + " differ, flips " +
-                  std::to_string(row.om_flips) + ")")
-                     .c_str(),
-          row.om_build_ms, row.om_flip_ms, row.om_write_ms, row.defects_ms, row.om_check_ms);
+      const bool same = row.differing == 0 && row.same_features && row.flips == row.hash_flips;
+      std::printf("| %s | %zu | %zu | %zu | %.2f | %.2f | %.2f | %s | %.2f | %.2f |\n",
+                  std::filesystem::path(input).filename().string().c_str(), n, row.triangles,
+                  row.flips, row.hash_ms, row.om_ms, row.om_ms / row.hash_ms,
+                  same ? "yes"
+                       : ("no (" + std::to_string(row.differing) + " differ, flips " +
+                          std::to_string(row.hash_flips) + ")")
+                             .c_str(),
+                  row.defects_ms, row.om_check_ms);
       std::fflush(stdout);
       if (g_last_input.calls > 1)
         std::cerr << input << " N=" << n << ": " << g_last_input.calls

@@ -45,8 +45,15 @@ add_library(bluenoise::core ALIAS bluenoise_core)
 target_include_directories(bluenoise_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # bluenoise_flags (warnings, sanitizers) is for this build only, not for consumers of the package.
-target_link_libraries(bluenoise_core PUBLIC Eigen3::Eigen PRIVATE TBB::tbb $<BUILD_INTERFACE:bluenoise_flags>)
+# OpenMesh: the halfedge mesh of the remesh's edge flips (src/remesh/flips.cpp).
+target_link_libraries(bluenoise_core PUBLIC Eigen3::Eigen
+                      PRIVATE TBB::tbb OpenMeshCore $<BUILD_INTERFACE:bluenoise_flags>)
 set_target_properties(bluenoise_core PROPERTIES EXPORT_NAME core)
+# OpenMesh's property containers trip GCC 12's -Wmaybe-uninitialized (a false positive inside
+# std::vector::push_back(T()), seen with -O2 -fsanitize=address): not our code, not an error.
+set(openmesh_warning_exception $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+set_source_files_properties(src/remesh/flips.cpp PROPERTIES COMPILE_OPTIONS
+                            "${openmesh_warning_exception}")
 
 # libigl-style entry point: Eigen V/F matrices in, sample matrices out (bluenoise/eigen_api.h).
 target_sources(bluenoise_core PRIVATE src/eigen_api.cpp)
@@ -65,19 +72,18 @@ target_link_libraries(bluenoise_analysis PUBLIC bluenoise_core
                       PRIVATE TBB::tbb $<BUILD_INTERFACE:bluenoise_flags>)
 set_target_properties(bluenoise_analysis PROPERTIES EXPORT_NAME analysis)
 
-# OpenMesh adapter in its own target, so that only its users need OpenMesh (bluenoise/openmesh.h).
+# OpenMesh adapter in its own target, so that only its users need OpenMesh's headers
+# (bluenoise/openmesh.h).
 add_library(bluenoise_openmesh src/openmesh_adapter.cpp)
 add_library(bluenoise::openmesh ALIAS bluenoise_openmesh)
 target_link_libraries(bluenoise_openmesh PUBLIC bluenoise_core OpenMeshCore
                       PRIVATE $<BUILD_INTERFACE:bluenoise_flags>)
-# OpenMesh's property containers trip GCC 12's -Wmaybe-uninitialized (a false positive inside
-# std::vector::push_back(T()), seen with -O2 -fsanitize=address): not our code, not an error.
-target_compile_options(bluenoise_openmesh PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+target_compile_options(bluenoise_openmesh PRIVATE ${openmesh_warning_exception})
 set_target_properties(bluenoise_openmesh PROPERTIES EXPORT_NAME openmesh)
 
 # `cmake --install`: headers, the libraries and a relocatable package (docs/library.md):
-# find_package(bluenoise) gives bluenoise::core and bluenoise::analysis; bluenoise::openmesh
-# when OpenMesh is found.
+# find_package(bluenoise) gives bluenoise::core and bluenoise::analysis (which link OpenMesh's
+# library) and bluenoise::openmesh.
 install(TARGETS bluenoise_core bluenoise_analysis EXPORT bluenoiseTargets)
 install(TARGETS bluenoise_openmesh EXPORT bluenoiseOpenMeshTargets)
 install(DIRECTORY include/bluenoise analysis/include/bluenoise TYPE INCLUDE FILES_MATCHING

@@ -1,35 +1,61 @@
 // SPDX-License-Identifier: MIT
-// Edge flips towards the Delaunay criterion, keeping the creases.
+// Edge flips towards the Delaunay criterion, keeping the creases, on OpenMesh's halfedge mesh
+// (half the time of a directed-edge hash map at 40k triangles, the same triangles:
+// bench/results/openmesh_remesh.md).
+#include <algorithm>
 #include <numbers>
-#include <tuple>
-#include <unordered_map>
+#include <unordered_set>
 #include <utility>
+#include <vector>
 
+#include "halfedge_mesh.h"
 #include "remesh_internal.h"
 
 namespace bluenoise::remesh {
 
+using OpenMesh::TriMesh;
+using VH = OpenMesh::VertexHandle;
+
+std::optional<TriMesh> to_halfedge_mesh(const TriangleMesh& mesh) {
+  TriMesh om;
+  om.reserve(mesh.positions.size(), 3 * mesh.triangles.size() / 2 + 3, mesh.triangles.size());
+  for (const Vec3& p : mesh.positions) om.add_vertex(TriMesh::Point(p.x(), p.y(), p.z()));
+  for (const Triangle& t : mesh.triangles)
+    if (!om.add_face(VH(static_cast<int>(t[0])), VH(static_cast<int>(t[1])),
+                     VH(static_cast<int>(t[2])))
+             .is_valid())
+      return std::nullopt;
+  return om;
+}
+
 namespace {
 
+/// Flips on OpenMesh's halfedge mesh; geometry is read from `mesh.positions`. Each edge is
+/// tried in a fixed order (its key, largest first, then the edges a flip changes), so the result
+/// does not depend on hashing.
 class Flipper {
  public:
-  Flipper(TriangleMesh& mesh, std::unordered_set<std::uint64_t> protected_edges,
+  Flipper(TriangleMesh& mesh, TriMesh om, std::unordered_set<std::uint64_t> protected_edges,
           double cos_max_dihedral)
-      : mesh_(mesh), protected_(std::move(protected_edges)), cos_max_(cos_max_dihedral) {
-    const auto& tris = mesh_.triangles;
+      : mesh_(mesh),
+        om_(std::move(om)),
+        protected_(std::move(protected_edges)),
+        cos_max_(cos_max_dihedral) {
     face_count_.assign(mesh_.positions.size(), 0);
-    for (std::size_t f = 0; f < tris.size(); ++f)
-      for (int i = 0; i < 3; ++i) {
-        half_[directed_key(tris[f][i], tris[f][(i + 1) % 3])] = static_cast<std::uint32_t>(f);
-        ++face_count_[tris[f][i]];
-      }
+    for (const Triangle& t : mesh_.triangles)
+      for (Index v : t) ++face_count_[v];
+    slot_.resize(mesh_.triangles.size());
+    for (std::size_t f = 0; f < slot_.size(); ++f) slot_[f] = static_cast<std::uint32_t>(f);
   }
 
   std::size_t run(const CancelFlag& cancel) {
     std::vector<std::uint64_t> stack;
-    for (const auto& [key, f] : half_)
-      if ((key >> 32) < (key & 0xffffffffu)) stack.push_back(key);
-    std::sort(stack.begin(), stack.end());  // deterministic order
+    stack.reserve(om_.n_edges());
+    for (const auto e : om_.edges())
+      if (!e.is_boundary())
+        stack.push_back(
+            edge_key(static_cast<Index>(e.v0().idx()), static_cast<Index>(e.v1().idx())));
+    std::sort(stack.begin(), stack.end());
     std::size_t flips = 0;
     const std::size_t limit = 20 * mesh_.triangles.size() + 100;
     while (!stack.empty() && flips < limit) {
@@ -41,6 +67,19 @@ class Flipper {
       }
     }
     return flips;
+  }
+
+  /// Writes the faces back into mesh_.triangles: (a, b, c) + (b, a, d) became (d, b, c) in the
+  /// first one's slot and (c, a, d) in the second's.
+  void write_back() {
+    for (const auto f : om_.faces()) {
+      const auto h = om_.halfedge_handle(f);
+      const auto h1 = om_.next_halfedge_handle(h);
+      mesh_.triangles[slot_[static_cast<std::size_t>(f.idx())]] = {
+          static_cast<Index>(om_.to_vertex_handle(h).idx()),
+          static_cast<Index>(om_.to_vertex_handle(h1).idx()),
+          static_cast<Index>(om_.to_vertex_handle(om_.next_halfedge_handle(h1)).idx())};
+    }
   }
 
   /// The feature edges after run(): a flipped feature edge is replaced by its two halves.
@@ -56,19 +95,15 @@ class Flipper {
            corner_angle(p[m], p[a], p[b]) > 2.0 * std::numbers::pi / 3.0;
   }
 
-  [[nodiscard]] Index third(std::uint32_t f, Index a, Index b) const {
-    for (Index v : mesh_.triangles[f])
-      if (v != a && v != b) return v;
-    return a;
-  }
-
   bool try_flip(Index a, Index b, std::vector<std::uint64_t>& stack) {
-    const auto i1 = half_.find(directed_key(a, b));
-    const auto i2 = half_.find(directed_key(b, a));
-    if (i1 == half_.end() || i2 == half_.end()) return false;
+    const auto h = om_.find_halfedge(VH(static_cast<int>(a)), VH(static_cast<int>(b)));
+    if (!h.is_valid()) return false;
+    const auto o = om_.opposite_halfedge_handle(h);
+    if (om_.is_boundary(h) || om_.is_boundary(o)) return false;
     if (face_count_[a] <= 3 || face_count_[b] <= 3) return false;
-    const std::uint32_t f1 = i1->second, f2 = i2->second;  // f1 = (a, b, c), f2 = (b, a, d)
-    const Index c = third(f1, a, b), d = third(f2, a, b);
+    // f1 = (a, b, c) on h, f2 = (b, a, d) on o.
+    const auto c = static_cast<Index>(om_.to_vertex_handle(om_.next_halfedge_handle(h)).idx());
+    const auto d = static_cast<Index>(om_.to_vertex_handle(om_.next_halfedge_handle(o)).idx());
     // A feature edge is flipped only when a sample lies on it (a flat triangle whose apex is
     // between a and b): the feature then runs a - apex - b, along the edges the flip keeps.
     Index on_feature = kNoLabel;
@@ -81,7 +116,7 @@ class Flipper {
         return false;
       }
     }
-    if (c == d || half_.count(directed_key(c, d)) != 0 || half_.count(directed_key(d, c)) != 0)
+    if (c == d || om_.find_halfedge(VH(static_cast<int>(c)), VH(static_cast<int>(d))).is_valid())
       return false;
     const auto& p = mesh_.positions;
     const double old_min =
@@ -100,14 +135,12 @@ class Flipper {
                       (q2 < kDegenerateQuality ? Vec3::Zero() : n2);
     if (!(n3.dot(mean) > 0.0) || !(n4.dot(mean) > 0.0)) return false;
     if (!degenerate && (n3.dot(n1) < cos_max_ || n4.dot(n2) < cos_max_)) return false;
-    // (a, b, c) + (b, a, d) -> (d, b, c) + (c, a, d).
-    for (auto [u, v] : {std::pair{a, b}, {b, c}, {c, a}, {b, a}, {a, d}, {d, b}})
-      half_.erase(directed_key(u, v));
-    mesh_.triangles[f1] = {d, b, c};
-    mesh_.triangles[f2] = {c, a, d};
-    for (auto [u, v, f] :
-         {std::tuple{d, b, f1}, {b, c, f1}, {c, d, f1}, {c, a, f2}, {a, d, f2}, {d, c, f2}})
-      half_[directed_key(u, v)] = f;
+    // OpenMesh turns f1 into (c, a, d) and f2 into (d, b, c), each starting at its new vertex;
+    // flips.cpp puts (d, b, c) in f1's slot: swap the slots.
+    const auto f1 = static_cast<std::size_t>(om_.face_handle(h).idx());
+    const auto f2 = static_cast<std::size_t>(om_.face_handle(o).idx());
+    om_.flip(om_.edge_handle(h));
+    std::swap(slot_[f1], slot_[f2]);
     if (on_feature != kNoLabel) {
       protected_.erase(edge_key(a, b));
       protected_.insert(edge_key(a, on_feature));
@@ -122,19 +155,25 @@ class Flipper {
   }
 
   TriangleMesh& mesh_;
+  TriMesh om_;
   std::unordered_set<std::uint64_t> protected_;
   double cos_max_;
-  std::unordered_map<std::uint64_t, std::uint32_t> half_;
   std::vector<std::uint32_t> face_count_;
+  std::vector<std::uint32_t> slot_;  // face index -> index in mesh_.triangles
 };
 
 }  // namespace
 
 FlipResult flip_edges(TriangleMesh& mesh, std::unordered_set<std::uint64_t> feature_edges,
                       double cos_max_dihedral, const CancelFlag& cancel) {
-  Flipper flipper(mesh, std::move(feature_edges), cos_max_dihedral);
+  std::optional<TriMesh> om = to_halfedge_mesh(mesh);
+  // Not reached: every caller passes a mesh that met the checks. Without a halfedge mesh the
+  // mesh stays as it is (still valid, only not improved).
+  if (!om) return {0, std::move(feature_edges)};
+  Flipper flipper(mesh, std::move(*om), std::move(feature_edges), cos_max_dihedral);
   FlipResult result;
   result.flips = flipper.run(cancel);
+  flipper.write_back();
   result.feature_edges = flipper.protected_edges();
   return result;
 }
