@@ -30,6 +30,63 @@ std::optional<TriMesh> to_halfedge_mesh(const TriangleMesh& mesh) {
 
 namespace {
 
+/// Triangle (a, b, m) is flat with m between a and b.
+bool apex_on_edge(const std::vector<Vec3>& p, Index m, Index a, Index b) {
+  return triangle_quality(p[a], p[b], p[m]) < kDegenerateQuality &&
+         corner_angle(p[m], p[a], p[b]) > 2.0 * std::numbers::pi / 3.0;
+}
+
+}  // namespace
+
+bool FlipRule::allows(Index a, Index b, Index c, Index d, Index& on_feature) const {
+  // A feature edge is flipped only when a sample lies on it (a flat triangle whose apex is
+  // between a and b): the feature then runs a - apex - b, along the edges the flip keeps.
+  on_feature = kNoLabel;
+  if (features.count(edge_key(a, b)) != 0) {
+    if (apex_on_edge(p, c, a, b)) {
+      on_feature = c;
+    } else if (apex_on_edge(p, d, a, b)) {
+      on_feature = d;
+    } else {
+      return false;
+    }
+  }
+  const double old_min =
+      std::min(smallest_angle(p[a], p[b], p[c]), smallest_angle(p[b], p[a], p[d]));
+  const double new_min =
+      std::min(smallest_angle(p[d], p[b], p[c]), smallest_angle(p[c], p[a], p[d]));
+  if (!(new_min > old_min + 1e-9)) return false;
+  const Vec3 n1 = unit_normal(p[a], p[b], p[c]), n2 = unit_normal(p[b], p[a], p[d]);
+  const Vec3 n3 = unit_normal(p[d], p[b], p[c]), n4 = unit_normal(p[c], p[a], p[d]);
+  const double q1 = triangle_quality(p[a], p[b], p[c]), q2 = triangle_quality(p[b], p[a], p[d]);
+  const bool degenerate = q1 < 0.05 || q2 < 0.05;
+  if (!degenerate && n1.dot(n2) < cos_max_dihedral) return false;
+  if (n3.dot(n4) < cos_max_dihedral) return false;
+  // The normal of a flat triangle is rounding noise: the fold test uses the other's alone.
+  const Vec3 mean =
+      (q1 < kDegenerateQuality ? Vec3::Zero() : n1) + (q2 < kDegenerateQuality ? Vec3::Zero() : n2);
+  if (!(n3.dot(mean) > 0.0) || !(n4.dot(mean) > 0.0)) return false;
+  if (!degenerate && (n3.dot(n1) < cos_max_dihedral || n4.dot(n2) < cos_max_dihedral)) return false;
+  return true;
+}
+
+void record_flip(Index a, Index b, Index c, Index d, Index on_feature,
+                 std::unordered_set<std::uint64_t>& features,
+                 std::vector<std::uint32_t>& face_count, std::vector<std::uint64_t>& stack) {
+  if (on_feature != kNoLabel) {
+    features.erase(edge_key(a, b));
+    features.insert(edge_key(a, on_feature));
+    features.insert(edge_key(on_feature, b));
+  }
+  --face_count[a];
+  --face_count[b];
+  ++face_count[c];
+  ++face_count[d];
+  for (auto [u, v] : {std::pair{a, c}, {c, b}, {b, d}, {d, a}}) stack.push_back(edge_key(u, v));
+}
+
+namespace {
+
 /// Flips on OpenMesh's halfedge mesh; geometry is read from `mesh.positions`. Each edge is
 /// tried in a fixed order (its key, largest first, then the edges a flip changes), so the result
 /// does not depend on hashing.
@@ -40,7 +97,7 @@ class Flipper {
       : mesh_(mesh),
         om_(std::move(om)),
         protected_(std::move(protected_edges)),
-        cos_max_(cos_max_dihedral) {
+        rule_{mesh.positions, protected_, cos_max_dihedral} {
     face_count_.assign(mesh_.positions.size(), 0);
     for (const Triangle& t : mesh_.triangles)
       for (Index v : t) ++face_count_[v];
@@ -55,18 +112,10 @@ class Flipper {
       if (!e.is_boundary())
         stack.push_back(
             edge_key(static_cast<Index>(e.v0().idx()), static_cast<Index>(e.v1().idx())));
-    std::sort(stack.begin(), stack.end());
-    std::size_t flips = 0;
-    const std::size_t limit = 20 * mesh_.triangles.size() + 100;
-    while (!stack.empty() && flips < limit) {
-      const std::uint64_t key = stack.back();
-      stack.pop_back();
-      const auto a = static_cast<Index>(key >> 32), b = static_cast<Index>(key & 0xffffffffu);
-      if (try_flip(a, b, stack)) {
-        if ((++flips & 1023u) == 0) cancel.check();
-      }
-    }
-    return flips;
+    return run_flip_stack(stack, mesh_.triangles.size(), cancel,
+                          [&](Index a, Index b, std::vector<std::uint64_t>& pushed) {
+                            return try_flip(a, b, pushed);
+                          });
   }
 
   /// Writes the faces back into mesh_.triangles: (a, b, c) + (b, a, d) became (d, b, c) in the
@@ -88,13 +137,6 @@ class Flipper {
   }
 
  private:
-  /// Triangle (a, b, m) is flat with m between a and b.
-  [[nodiscard]] bool apex_on_edge(Index m, Index a, Index b) const {
-    const auto& p = mesh_.positions;
-    return triangle_quality(p[a], p[b], p[m]) < kDegenerateQuality &&
-           corner_angle(p[m], p[a], p[b]) > 2.0 * std::numbers::pi / 3.0;
-  }
-
   bool try_flip(Index a, Index b, std::vector<std::uint64_t>& stack) {
     const auto h = om_.find_halfedge(VH(static_cast<int>(a)), VH(static_cast<int>(b)));
     if (!h.is_valid()) return false;
@@ -104,60 +146,24 @@ class Flipper {
     // f1 = (a, b, c) on h, f2 = (b, a, d) on o.
     const auto c = static_cast<Index>(om_.to_vertex_handle(om_.next_halfedge_handle(h)).idx());
     const auto d = static_cast<Index>(om_.to_vertex_handle(om_.next_halfedge_handle(o)).idx());
-    // A feature edge is flipped only when a sample lies on it (a flat triangle whose apex is
-    // between a and b): the feature then runs a - apex - b, along the edges the flip keeps.
-    Index on_feature = kNoLabel;
-    if (protected_.count(edge_key(a, b)) != 0) {
-      if (apex_on_edge(c, a, b)) {
-        on_feature = c;
-      } else if (apex_on_edge(d, a, b)) {
-        on_feature = d;
-      } else {
-        return false;
-      }
-    }
     if (c == d || om_.find_halfedge(VH(static_cast<int>(c)), VH(static_cast<int>(d))).is_valid())
       return false;
-    const auto& p = mesh_.positions;
-    const double old_min =
-        std::min(smallest_angle(p[a], p[b], p[c]), smallest_angle(p[b], p[a], p[d]));
-    const double new_min =
-        std::min(smallest_angle(p[d], p[b], p[c]), smallest_angle(p[c], p[a], p[d]));
-    if (!(new_min > old_min + 1e-9)) return false;
-    const Vec3 n1 = unit_normal(p[a], p[b], p[c]), n2 = unit_normal(p[b], p[a], p[d]);
-    const Vec3 n3 = unit_normal(p[d], p[b], p[c]), n4 = unit_normal(p[c], p[a], p[d]);
-    const double q1 = triangle_quality(p[a], p[b], p[c]), q2 = triangle_quality(p[b], p[a], p[d]);
-    const bool degenerate = q1 < 0.05 || q2 < 0.05;
-    if (!degenerate && n1.dot(n2) < cos_max_) return false;
-    if (n3.dot(n4) < cos_max_) return false;
-    // The normal of a flat triangle is rounding noise: the fold test uses the other's alone.
-    const Vec3 mean = (q1 < kDegenerateQuality ? Vec3::Zero() : n1) +
-                      (q2 < kDegenerateQuality ? Vec3::Zero() : n2);
-    if (!(n3.dot(mean) > 0.0) || !(n4.dot(mean) > 0.0)) return false;
-    if (!degenerate && (n3.dot(n1) < cos_max_ || n4.dot(n2) < cos_max_)) return false;
+    Index on_feature = kNoLabel;
+    if (!rule_.allows(a, b, c, d, on_feature)) return false;
     // OpenMesh turns f1 into (c, a, d) and f2 into (d, b, c), each starting at its new vertex;
     // flips.cpp puts (d, b, c) in f1's slot: swap the slots.
     const auto f1 = static_cast<std::size_t>(om_.face_handle(h).idx());
     const auto f2 = static_cast<std::size_t>(om_.face_handle(o).idx());
     om_.flip(om_.edge_handle(h));
     std::swap(slot_[f1], slot_[f2]);
-    if (on_feature != kNoLabel) {
-      protected_.erase(edge_key(a, b));
-      protected_.insert(edge_key(a, on_feature));
-      protected_.insert(edge_key(on_feature, b));
-    }
-    --face_count_[a];
-    --face_count_[b];
-    ++face_count_[c];
-    ++face_count_[d];
-    for (auto [u, v] : {std::pair{a, c}, {c, b}, {b, d}, {d, a}}) stack.push_back(edge_key(u, v));
+    record_flip(a, b, c, d, on_feature, protected_, face_count_, stack);
     return true;
   }
 
   TriangleMesh& mesh_;
   TriMesh om_;
   std::unordered_set<std::uint64_t> protected_;
-  double cos_max_;
+  FlipRule rule_;
   std::vector<std::uint32_t> face_count_;
   std::vector<std::uint32_t> slot_;  // face index -> index in mesh_.triangles
 };

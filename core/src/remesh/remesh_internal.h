@@ -178,6 +178,44 @@ std::string verify(const TriangleMesh& mesh, const TopologyStats& reference,
 
 // Edge flips towards the Delaunay criterion (flips.cpp)
 
+/// The flip rule of flip_edges(), apart from its connectivity: may the edge (a, b) between the
+/// triangles (a, b, c) and (b, a, d) become (d, b, c) + (c, a, d)? Yes when that raises their
+/// smallest angle and folds nothing (dihedral angles within cos_max_dihedral). A feature edge
+/// flips only where a sample lies on it (a flat triangle whose apex is between a and b):
+/// `on_feature` then gets that apex (kNoLabel otherwise), and the feature runs through it.
+struct FlipRule {
+  const std::vector<Vec3>& p;
+  const std::unordered_set<std::uint64_t>& features;
+  double cos_max_dihedral;
+  [[nodiscard]] bool allows(Index a, Index b, Index c, Index d, Index& on_feature) const;
+};
+/// After the edge (a, b) flipped to (c, d): a feature edge (on_feature != kNoLabel) replaced by
+/// (a, on_feature) and (on_feature, b), the four vertices' face counts updated, and the four
+/// edges around pushed on `stack` to be tried again.
+void record_flip(Index a, Index b, Index c, Index d, Index on_feature,
+                 std::unordered_set<std::uint64_t>& features,
+                 std::vector<std::uint32_t>& face_count, std::vector<std::uint64_t>& stack);
+
+/// The flip loop of flip_edges(): sorts the edge keys in `stack`, then pops them (largest
+/// first) and calls try_flip(a, b, stack) on each, which pushes the edges a flip changes; at
+/// most 20 flips per triangle. Returns the number of flips.
+template <class TryFlip>
+std::size_t run_flip_stack(std::vector<std::uint64_t>& stack, std::size_t triangles,
+                           const CancelFlag& cancel, TryFlip&& try_flip) {
+  std::sort(stack.begin(), stack.end());  // deterministic order
+  std::size_t flips = 0;
+  const std::size_t limit = 20 * triangles + 100;
+  while (!stack.empty() && flips < limit) {
+    const std::uint64_t key = stack.back();
+    stack.pop_back();
+    const auto a = static_cast<Index>(key >> 32), b = static_cast<Index>(key & 0xffffffffu);
+    if (try_flip(a, b, stack)) {
+      if ((++flips & 1023u) == 0) cancel.check();
+    }
+  }
+  return flips;
+}
+
 struct FlipResult {
   std::size_t flips = 0;
   /// The feature edges after the flips: a flipped feature edge is replaced by its two halves.
