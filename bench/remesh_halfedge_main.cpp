@@ -12,7 +12,6 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -28,6 +27,7 @@
 #include "bench_main.h"
 #include "bluenoise/errors.h"
 #include "bluenoise/pipeline.h"
+#include "bluenoise/stopwatch.h"
 #include "halfedge_mesh.h"
 #include "remesh_internal.h"
 
@@ -134,12 +134,6 @@ class HashMapFlipper {
   std::vector<std::uint32_t> face_count_;
 };
 
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t m = v.size() / 2;
@@ -163,27 +157,26 @@ Row measure(const FlipInput& in, int runs) {
     // The copies are the caller's in both versions (flip_if_valid copies the mesh and the set).
     TriangleMesh m1 = in.mesh;
     std::unordered_set<std::uint64_t> e1 = in.feature_edges;
-    auto t0 = Clock::now();
+    Stopwatch timer;
     FlipResult done = real_flip_edges(m1, std::move(e1), in.cos_max_dihedral, cancel);
-    om.push_back(ms_since(t0));  // the library's: halfedge mesh built, flipped, written back
+    om.push_back(timer.lap());  // the library's: halfedge mesh built, flipped, written back
     row.flips = done.flips;
 
     TriangleMesh m2 = in.mesh;
     std::unordered_set<std::uint64_t> e2 = in.feature_edges;
-    t0 = Clock::now();
+    timer.lap();  // the copies above are not timed
     HashMapFlipper flipper(m2, std::move(e2), in.cos_max_dihedral);
     row.hash_flips = flipper.run(cancel);
-    hash.push_back(ms_since(t0));
+    hash.push_back(timer.lap());
     hash_features = flipper.protected_edges();
 
     // The defect check on what verify() then receives (the flipped mesh).
-    t0 = Clock::now();
+    timer.lap();
     const Defects d = find_defects(m1);
-    defects.push_back(ms_since(t0));
+    defects.push_back(timer.lap());
     static_cast<void>(d);
-    t0 = Clock::now();
     const bool built = to_halfedge_mesh(m1).has_value();
-    check.push_back(ms_since(t0));
+    check.push_back(timer.lap());
     if (!built) throw Error(ErrorCode::Internal, "OpenMesh refused a triangle of the flipped mesh");
 
     om_out = std::move(m1);

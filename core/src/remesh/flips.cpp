@@ -151,7 +151,8 @@ class Flipper {
     Index on_feature = kNoLabel;
     if (!rule_.allows(a, b, c, d, on_feature)) return false;
     // OpenMesh turns f1 into (c, a, d) and f2 into (d, b, c), each starting at its new vertex;
-    // flips.cpp puts (d, b, c) in f1's slot: swap the slots.
+    // the triangle list keeps (d, b, c) in f1's slot (the order the hash-map version gave, so
+    // the output bytes did not change): swap the slots.
     const auto f1 = static_cast<std::size_t>(om_.face_handle(h).idx());
     const auto f2 = static_cast<std::size_t>(om_.face_handle(o).idx());
     om_.flip(om_.edge_handle(h));
